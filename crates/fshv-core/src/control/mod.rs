@@ -1,0 +1,212 @@
+//! Discrete-time controllers, `no_std` and heap-free, generic over `f32`/`f64`:
+//!
+//! - [`Rise`]: the slow (vessel) loop, RISE feedback with adaptive gain, eqs. (37)–(44);
+//! - [`Dob`]: the fast (servo) loop, disturbance-observer state feedback, eqs. (22)–(25);
+//! - [`StateFeedback`] and [`ServoFeedback`]: the paper's standard singular-perturbation
+//!   baseline (MODEL.md §6), slow and fast;
+//! - [`ReferenceModel`]: the third-order course reference (MODEL.md §7).
+//!
+//! Each is a plain struct: `new(params) -> Result<Self, Error>`, `step(...)`, `reset()`.
+//! A `step` whose measurements are not finite returns [`Error::NonFinite`](crate::Error)
+//! and leaves the controller's state untouched, so the caller can hold its last command.
+//! [`Gains`] gathers every gain with the project's two presets.
+mod dob;
+mod reference;
+mod rise;
+mod state_feedback;
+
+pub use dob::{Dob, FastOutput, FastParams, ServoFeedback};
+pub use reference::{Reference, ReferenceModel};
+pub use rise::{Rise, RiseParams, SlowOutput};
+pub use state_feedback::StateFeedback;
+
+use crate::error::{check, Result};
+use crate::real::{c, to_f64, Real};
+
+/// Roll, heading and body rates, as a vessel's sensors give them (rad, rad/s).
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct VesselMeasurement<T> {
+    /// Roll angle φ, rad, positive starboard down.
+    pub roll: T,
+    /// Heading ψ, rad, from north towards east (not wrapped).
+    pub yaw: T,
+    /// Body roll rate p, rad/s.
+    pub roll_rate: T,
+    /// Body yaw rate r, rad/s.
+    pub yaw_rate: T,
+}
+
+/// Every gain of both controllers (MODEL.md §10). Per-surface arrays are `[rudder, aileron]`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Gains<T = f64> {
+    /// α1 > 0, eq. (38), 1/s.
+    pub alpha1: T,
+    /// α2 > 0, eq. (39), 1/s.
+    pub alpha2: T,
+    /// α3 ≥ 0, adaptation rate of k1, eq. (44).
+    pub alpha3: T,
+    /// β ≥ 0, sign-term gain, eq. (43).
+    pub beta: T,
+    /// k1(0) ≥ 0, initial adaptive gain.
+    pub k1_0: T,
+    /// Upper clamp of k1 (≥ k1(0)).
+    pub k1_max: T,
+    /// c1 > 0, fast-loop position gain, eq. (23).
+    pub c1: [T; 2],
+    /// c2 > 0, fast-loop rate gain, eq. (23).
+    pub c2: [T; 2],
+    /// Singular-perturbation parameter ε > 0, s.
+    pub eps: T,
+    /// Observer gain l > 0, eq. (24), 1/s.
+    pub l: [T; 2],
+    /// Baseline proportional gain k_p ≥ 0 (MODEL.md §6), 1/s².
+    pub kp_sf: T,
+    /// Baseline derivative gain k_d ≥ 0, 1/s.
+    pub kd_sf: T,
+}
+
+impl Gains<f64> {
+    /// The project's defaults (MODEL.md §10): the paper's fast gains, slow gains that hold
+    /// with this servo and T_s.
+    pub const DEFAULT: Gains<f64> = Gains {
+        alpha1: 1.0,
+        alpha2: 1.5,
+        alpha3: 15.45,
+        beta: 0.05,
+        k1_0: 4.0,
+        k1_max: 100.0,
+        c1: [6.75, 5.41],
+        c2: [7.56, 4.89],
+        eps: 0.0214,
+        l: [1352.0, 835.0],
+        kp_sf: 2.25,
+        kd_sf: 3.0,
+    };
+    /// Eq. (79) as printed, k1(0) = 0, k1_max = 100, default baseline gains (MODEL.md §10).
+    /// Diverges with this servo: kept for study.
+    pub const PAPER: Gains<f64> = Gains {
+        alpha1: 40.0,
+        alpha2: 28.0,
+        alpha3: 15.45,
+        beta: 12.81,
+        k1_0: 0.0,
+        k1_max: 100.0,
+        c1: [6.75, 5.41],
+        c2: [7.56, 4.89],
+        eps: 0.0214,
+        l: [1352.0, 835.0],
+        kp_sf: 2.25,
+        kd_sf: 3.0,
+    };
+}
+
+impl Default for Gains<f64> {
+    fn default() -> Self {
+        Self::DEFAULT
+    }
+}
+
+impl<T: Real> Gains<T> {
+    /// Checks every gain's domain; the error names the field and the value.
+    pub fn validate(&self) -> Result<()> {
+        let z = T::zero();
+        let pos = "finite and > 0";
+        let nonneg = "finite and >= 0";
+        check("gains.alpha1", to_f64(self.alpha1), self.alpha1 > z, pos)?;
+        check("gains.alpha2", to_f64(self.alpha2), self.alpha2 > z, pos)?;
+        check("gains.alpha3", to_f64(self.alpha3), self.alpha3 >= z, nonneg)?;
+        check("gains.beta", to_f64(self.beta), self.beta >= z, nonneg)?;
+        check("gains.k1_0", to_f64(self.k1_0), self.k1_0 >= z, nonneg)?;
+        check("gains.k1_max", to_f64(self.k1_max), self.k1_max >= self.k1_0, "finite and >= k1_0")?;
+        const C1: [&str; 2] = ["gains.c1[0] (rudder)", "gains.c1[1] (aileron)"];
+        const C2: [&str; 2] = ["gains.c2[0] (rudder)", "gains.c2[1] (aileron)"];
+        const L: [&str; 2] = ["gains.l[0] (rudder)", "gains.l[1] (aileron)"];
+        for i in 0..2 {
+            check(C1[i], to_f64(self.c1[i]), self.c1[i] > z, pos)?;
+            check(C2[i], to_f64(self.c2[i]), self.c2[i] > z, pos)?;
+            check(L[i], to_f64(self.l[i]), self.l[i] > z, pos)?;
+        }
+        check("gains.eps", to_f64(self.eps), self.eps > z, pos)?;
+        check("gains.kp_sf", to_f64(self.kp_sf), self.kp_sf >= z, nonneg)?;
+        check("gains.kd_sf", to_f64(self.kd_sf), self.kd_sf >= z, nonneg)?;
+        Ok(())
+    }
+
+    /// The same gains in another scalar type.
+    pub fn cast<U: Real>(&self) -> Gains<U> {
+        let s = |x: T| c::<U>(to_f64(x));
+        let v = |x: [T; 2]| [s(x[0]), s(x[1])];
+        Gains {
+            alpha1: s(self.alpha1),
+            alpha2: s(self.alpha2),
+            alpha3: s(self.alpha3),
+            beta: s(self.beta),
+            k1_0: s(self.k1_0),
+            k1_max: s(self.k1_max),
+            c1: v(self.c1),
+            c2: v(self.c2),
+            eps: s(self.eps),
+            l: v(self.l),
+            kp_sf: s(self.kp_sf),
+            kd_sf: s(self.kd_sf),
+        }
+    }
+}
+
+/// Checks an optional per-surface limit: finite and > 0.
+pub(crate) fn check_limits<T: Real>(limits: &Option<[T; 2]>, names: [&'static str; 2]) -> Result<()> {
+    if let Some(l) = limits {
+        for i in 0..2 {
+            check(names[i], to_f64(l[i]), l[i] > T::zero(), "finite and > 0")?;
+        }
+    }
+    Ok(())
+}
+
+/// Clamps each entry of `x` to ±limit; returns the clamped vector and which entries hit.
+#[inline]
+pub(crate) fn clamp2<T: Real>(x: nalgebra::Vector2<T>, limits: &Option<[T; 2]>) -> (nalgebra::Vector2<T>, [bool; 2]) {
+    match limits {
+        None => (x, [false, false]),
+        Some(l) => {
+            let mut y = x;
+            let mut hit = [false; 2];
+            for i in 0..2 {
+                if y[i] > l[i] {
+                    y[i] = l[i];
+                    hit[i] = true;
+                } else if y[i] < -l[i] {
+                    y[i] = -l[i];
+                    hit[i] = true;
+                }
+            }
+            (y, hit)
+        }
+    }
+}
+
+/// Checks the four vessel measurements.
+pub(crate) fn check_measurement<T: Real>(m: &VesselMeasurement<T>) -> Result<()> {
+    use crate::error::finite;
+    finite("roll", m.roll)?;
+    finite("yaw", m.yaw)?;
+    finite("roll_rate", m.roll_rate)?;
+    finite("yaw_rate", m.yaw_rate)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn presets_validate() {
+        Gains::DEFAULT.validate().unwrap();
+        Gains::PAPER.validate().unwrap();
+        let mut g = Gains::DEFAULT;
+        g.eps = 0.0;
+        assert!(g.validate().is_err());
+        let mut g = Gains::DEFAULT;
+        g.k1_max = 1.0;
+        assert!(format!("{}", g.validate().unwrap_err()).contains("gains.k1_max = 1"));
+    }
+}

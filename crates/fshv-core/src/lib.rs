@@ -1,0 +1,36 @@
+//! # fshv-core
+//!
+//! Course keeping of a fully submerged hydrofoil vessel (FSHV) in irregular waves, after
+//! Liu, Xu & Zhang (2017), "Robust course keeping control of a fully submerged hydrofoil
+//! vessel with actuator dynamics: a singular perturbation approach", as corrected by the
+//! project's `MODEL.md` (every `[fix]` there is implemented here).
+//!
+//! Layers, bottom up:
+//! - [`model`]: the roll/yaw vessel, eqs. (1)–(8), and the flap servo, eqs. (11)–(12), as
+//!   pure functions of state and input;
+//! - [`control`]: the discrete-time controllers (RISE slow loop (37)–(44), DOB fast loop
+//!   (22)–(25), the state-feedback baseline, the reference model). `no_std`, no heap,
+//!   generic over `f32` and `f64`;
+//! - [`sea`] (std): spectra, equal-energy components and the wave moments (MODEL.md §8);
+//! - [`sim`] (std): the multi-rate scheme of MODEL.md §9 and its logging;
+//!
+//! Without the default `std` feature the crate is `#![no_std]`: only [`model`] and
+//! [`control`] remain, which is what firmware embeds.
+#![cfg_attr(not(any(test, feature = "std")), no_std)]
+#![forbid(unsafe_code)]
+#![warn(missing_docs)]
+
+pub mod error;
+pub mod real;
+pub mod model;
+pub mod control;
+
+#[cfg(feature = "std")]
+pub mod sea;
+#[cfg(feature = "std")]
+pub mod sim;
+#[cfg(feature = "std")]
+pub mod metrics;
+
+pub use error::Error;
+pub use real::Real;

@@ -1,0 +1,346 @@
+//! The plant: the roll/yaw vessel, eqs. (1)–(8), and the hydrofoil-flap servo,
+//! eqs. (11)–(12), as pure functions of state and input (MODEL.md §2–3).
+//!
+//! Vessel, body frame at the CG, ν = [p, r], η = [φ, ψ]:
+//!
+//! ```text
+//! φ̇ = p,  ψ̇ = r cos φ,  Ẋ = u0 cos ψ,  Ẏ = u0 sin ψ
+//! M ν̇ = B δ + τ_w − C ν − D ν − G
+//! ```
+//!
+//! and in the controller's coordinates x1 = [φ, ψ], x2 = [p, r cos φ]:
+//! `ẍ = F̄(x1, x2) + B̄(x1) δ + f1`, `B̄ = J M⁻¹ B`, `J = diag(1, cos φ)` (eq. 8).
+//!
+//! Servo, per surface (rudder R, aileron A): `δ̈ = −a2 δ̇ + b2 u_c + d2(t)` with a2 > 0
+//! (MODEL.md §3 [fix]: Table 1's negative a2 would make (11) unstable).
+use crate::error::{check, Error, Result};
+use crate::real::{c, to_f64, Real};
+use nalgebra::{Matrix2, SVector, Vector2};
+
+/// Gravity, m/s².
+pub const GRAVITY: f64 = 9.81;
+/// Sea water density, kg/m³ (MODEL.md §2; enters only through the coefficients).
+pub const RHO: f64 = 1025.0;
+
+/// Rudder (column/row 0) and aileron (1) indices of the per-surface vectors.
+pub const RUDDER: usize = 0;
+/// See [`RUDDER`].
+pub const AILERON: usize = 1;
+
+macro_rules! param_struct {
+    ($(#[$m:meta])* $name:ident, $n:literal, { $($(#[$fm:meta])* $f:ident),* $(,)? }) => {
+        $(#[$m])*
+        #[derive(Debug, Clone, Copy, PartialEq)]
+        pub struct $name<T = f64> { $($(#[$fm])* pub $f: T,)* }
+        impl<T: $crate::real::Real> $name<T> {
+            /// Field names, in declaration order (the Python keyword names).
+            pub const NAMES: [&'static str; $n] = [$(stringify!($f)),*];
+            /// The fields in declaration order.
+            pub fn to_array(&self) -> [T; $n] { [$(self.$f),*] }
+            /// Builds from fields in declaration order (unchecked).
+            pub fn from_array(a: [T; $n]) -> Self {
+                let [$($f),*] = a;
+                Self { $($f),* }
+            }
+            /// The same parameters in another scalar type.
+            pub fn cast<U: $crate::real::Real>(&self) -> $name<U> {
+                $name { $($f: $crate::real::c::<U>($crate::real::to_f64(self.$f))),* }
+            }
+        }
+    };
+}
+pub(crate) use param_struct;
+
+param_struct!(
+    /// Vessel parameters (Table 1 and MODEL.md §2), SI units: m/s, kg, kg·m², N·m·s/rad, N·m/rad.
+    Vessel, 20, {
+        /// Surge speed, m/s.
+        u0,
+        /// Mass, kg.
+        m,
+        /// Roll inertia, kg·m².
+        ix,
+        /// Yaw inertia, kg·m².
+        iz,
+        /// Transverse metacentric height, m.
+        gm_t,
+        /// Roll damping K_p, N·m·s/rad.
+        k_p,
+        /// Roll moment due to yaw rate K_r.
+        k_r,
+        /// Nonlinear roll moment K_rφφ (times φ² r).
+        k_rphiphi,
+        /// Yaw moment due to roll rate N_p.
+        n_p,
+        /// Yaw damping N_r.
+        n_r,
+        /// Nonlinear yaw moment N_rrφ (times r φ r).
+        n_rrphi,
+        /// Added roll inertia K_ṗ, kg·m².
+        k_pdot,
+        /// Added inertia K_ṙ, kg·m².
+        k_rdot,
+        /// Added inertia N_ṗ, kg·m².
+        n_pdot,
+        /// Added yaw inertia N_ṙ, kg·m².
+        n_rdot,
+        /// Longitudinal CG position, m (0 by the body-frame convention).
+        x_g,
+        /// Roll moment per rad of rudder, N·m/rad.
+        k_delta_r,
+        /// Roll moment per rad of aileron, N·m/rad.
+        k_delta_a,
+        /// Yaw moment per rad of rudder, N·m/rad.
+        n_delta_r,
+        /// Yaw moment per rad of aileron, N·m/rad.
+        n_delta_a,
+    }
+);
+
+impl Vessel<f64> {
+    /// Table 1 of the paper with MODEL.md §2's assumed added inertias and control derivatives.
+    pub const TABLE1: Vessel<f64> = Vessel {
+        u0: 23.15,
+        m: 2.62e5,
+        ix: 2.59e5,
+        iz: 1.47e7,
+        gm_t: 0.025,
+        k_p: -13.0354e5,
+        k_r: -2.4864e5,
+        k_rphiphi: 12.5615e5,
+        n_p: -0.2182e7,
+        n_r: -1.3818e7,
+        n_rrphi: 0.9261e7,
+        k_pdot: -3.0e4,
+        k_rdot: 0.0,
+        n_pdot: 0.0,
+        n_rdot: -1.5e6,
+        x_g: 0.0,
+        k_delta_r: -3.6e6,
+        k_delta_a: 5.0e6,
+        n_delta_r: -1.44e7,
+        n_delta_a: -3.0e5,
+    };
+}
+
+impl Default for Vessel<f64> {
+    fn default() -> Self {
+        Self::TABLE1
+    }
+}
+
+const VESSEL_FIELDS: [&str; 20] = [
+    "vessel.u0", "vessel.m", "vessel.ix", "vessel.iz", "vessel.gm_t", "vessel.k_p",
+    "vessel.k_r", "vessel.k_rphiphi", "vessel.n_p", "vessel.n_r", "vessel.n_rrphi",
+    "vessel.k_pdot", "vessel.k_rdot", "vessel.n_pdot", "vessel.n_rdot", "vessel.x_g",
+    "vessel.k_delta_r", "vessel.k_delta_a", "vessel.n_delta_r", "vessel.n_delta_a",
+];
+
+/// Relative size below which a determinant counts as singular.
+const SINGULAR_REL: f64 = 1e-12;
+
+/// Inverse of a 2×2 matrix, refusing (near-)singular ones relative to the entries' scale.
+pub fn inverse2<T: Real>(a: &Matrix2<T>, what: &'static str) -> Result<Matrix2<T>> {
+    let det = a[(0, 0)] * a[(1, 1)] - a[(0, 1)] * a[(1, 0)];
+    let scale = (a[(0, 0)].abs() + a[(0, 1)].abs()) * (a[(1, 0)].abs() + a[(1, 1)].abs());
+    if !det.is_finite() || det.abs() <= c::<T>(SINGULAR_REL) * scale || det == T::zero() {
+        return Err(Error::Singular { what, det: to_f64(det) });
+    }
+    let inv_det = T::one() / det;
+    Ok(Matrix2::new(a[(1, 1)], -a[(0, 1)], -a[(1, 0)], a[(0, 0)]) * inv_det)
+}
+
+/// A validated vessel with its constant matrices precomputed (M⁻¹, B, M⁻¹B).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct VesselModel<T: Real = f64> {
+    /// The parameters.
+    pub p: Vessel<T>,
+    m_inv: Matrix2<T>,
+    b: Matrix2<T>,
+    m_inv_b: Matrix2<T>,
+    mgz: T,
+    mxg: T,
+}
+
+impl<T: Real> VesselModel<T> {
+    /// Validates `p` (finite; u0, m, Ix, Iz > 0; M and B invertible) and precomputes.
+    pub fn new(p: Vessel<T>) -> Result<Self> {
+        let a = p.to_array();
+        for (i, v) in a.iter().enumerate() {
+            check(VESSEL_FIELDS[i], to_f64(*v), true, "finite")?;
+        }
+        for (field, v) in [
+            ("vessel.u0", p.u0),
+            ("vessel.m", p.m),
+            ("vessel.ix", p.ix),
+            ("vessel.iz", p.iz),
+        ] {
+            check(field, to_f64(v), v > T::zero(), "finite and > 0")?;
+        }
+        let mxg = p.m * p.x_g;
+        let m = Matrix2::new(p.ix - p.k_pdot, mxg - p.k_rdot, mxg - p.n_pdot, p.iz - p.n_rdot);
+        let m_inv = inverse2(&m, "vessel.M (inertia with added mass)")?;
+        let b = Matrix2::new(p.k_delta_r, p.k_delta_a, p.n_delta_r, p.n_delta_a);
+        inverse2(&b, "vessel.B (control moments)")?;
+        Ok(Self { p, m_inv, b, m_inv_b: m_inv * b, mgz: p.m * c::<T>(GRAVITY) * p.gm_t, mxg })
+    }
+
+    /// The control-moment matrix B, eq. (6), N·m/rad.
+    #[inline]
+    pub fn b(&self) -> &Matrix2<T> {
+        &self.b
+    }
+
+    /// −Cν − Dν − G, eqs. (4)–(5) and MODEL.md's G = [m g GM_T sin φ, 0] [fix].
+    #[inline(always)]
+    pub fn passive_moment(&self, phi: T, nu: &Vector2<T>) -> Vector2<T> {
+        let p = &self.p;
+        let (rp, rr) = (nu[0], nu[1]);
+        // D ν
+        let d0 = -p.k_p * rp + (-p.k_r - p.k_rphiphi * phi * phi) * rr;
+        let d1 = -p.n_p * rp + (-p.n_r - p.n_rrphi * rr * phi) * rr;
+        let c1 = self.mxg * p.u0 * rr;
+        Vector2::new(-d0 - self.mgz * phi.sin(), -c1 - d1)
+    }
+
+    /// ν̇ = M⁻¹(B δ + τ_w − C ν − D ν − G), eq. (1).
+    #[inline(always)]
+    pub fn nu_dot(&self, phi: T, nu: &Vector2<T>, delta: &Vector2<T>, tau_w: &Vector2<T>) -> Vector2<T> {
+        self.m_inv * (self.b * delta + tau_w + self.passive_moment(phi, nu))
+    }
+
+    /// Time derivative of the vessel state `[φ, ψ, p, r, X, Y]` (rad, rad/s, m).
+    #[inline(always)]
+    pub fn derivative(&self, x: &SVector<T, 6>, delta: &Vector2<T>, tau_w: &Vector2<T>) -> SVector<T, 6> {
+        let (phi, psi) = (x[0], x[1]);
+        let nu = Vector2::new(x[2], x[3]);
+        let nd = self.nu_dot(phi, &nu, delta, tau_w);
+        SVector::<T, 6>::from([
+            x[2],
+            x[3] * phi.cos(),
+            nd[0],
+            nd[1],
+            self.p.u0 * psi.cos(),
+            self.p.u0 * psi.sin(),
+        ])
+    }
+
+    /// B̄(x1) = J M⁻¹ B, eq. (8): depends on φ only.
+    #[inline(always)]
+    pub fn b_bar(&self, phi: T) -> Matrix2<T> {
+        let cphi = phi.cos();
+        let mb = &self.m_inv_b;
+        Matrix2::new(mb[(0, 0)], mb[(0, 1)], cphi * mb[(1, 0)], cphi * mb[(1, 1)])
+    }
+
+    /// F̄(x1, x2) = J M⁻¹(−Cν − Dν − G) + [0, −sin φ · p · r], ν = [x2₁, x2₂ / cos φ] (eq. 8).
+    #[inline(always)]
+    pub fn f_bar(&self, phi: T, x2: &Vector2<T>) -> Vector2<T> {
+        let (s, cphi) = (phi.sin(), phi.cos());
+        let r = x2[1] / cphi;
+        let w = self.m_inv * self.passive_moment(phi, &Vector2::new(x2[0], r));
+        Vector2::new(w[0], cphi * w[1] - s * x2[0] * r)
+    }
+}
+
+/// Servo parameters per surface `[rudder, aileron]`, eq. (11): a2 in 1/s, b2 in rad/s² per unit command.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Servo<T = f64> {
+    /// Speed factor a2 > 0 (MODEL.md §3 [fix]), 1/s.
+    pub a2: [T; 2],
+    /// Amplifier gain b2 > 0.
+    pub b2: [T; 2],
+}
+
+impl Servo<f64> {
+    /// Table 1 with MODEL.md §3's sign fix of a2.
+    pub const TABLE1: Servo<f64> = Servo { a2: [15.27, 38.27], b2: [22.18, 32.45] };
+}
+
+impl Default for Servo<f64> {
+    fn default() -> Self {
+        Self::TABLE1
+    }
+}
+
+impl<T: Real> Servo<T> {
+    /// Checks a2, b2 finite and > 0.
+    pub fn validate(&self) -> Result<()> {
+        const A2: [&str; 2] = ["servo.a2[0] (rudder)", "servo.a2[1] (aileron)"];
+        const B2: [&str; 2] = ["servo.b2[0] (rudder)", "servo.b2[1] (aileron)"];
+        for i in 0..2 {
+            check(A2[i], to_f64(self.a2[i]), self.a2[i] > T::zero(), "finite and > 0")?;
+            check(B2[i], to_f64(self.b2[i]), self.b2[i] > T::zero(), "finite and > 0")?;
+        }
+        Ok(())
+    }
+
+    /// δ̈ = −a2 δ̇ + b2 u_c + d2, eq. (11), per surface.
+    #[inline(always)]
+    pub fn accel(&self, delta_rate: &Vector2<T>, u_c: &Vector2<T>, d2: &Vector2<T>) -> Vector2<T> {
+        Vector2::new(
+            -self.a2[0] * delta_rate[0] + self.b2[0] * u_c[0] + d2[0],
+            -self.a2[1] * delta_rate[1] + self.b2[1] * u_c[1] + d2[1],
+        )
+    }
+
+    /// The same parameters in another scalar type.
+    pub fn cast<U: Real>(&self) -> Servo<U> {
+        Servo {
+            a2: [c(to_f64(self.a2[0])), c(to_f64(self.a2[1]))],
+            b2: [c(to_f64(self.b2[0])), c(to_f64(self.b2[1]))],
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn table1_is_valid_and_b_bar_matches_j_minv_b() {
+        let v = VesselModel::new(Vessel::TABLE1).unwrap();
+        let phi = 0.3;
+        let m = Matrix2::new(2.59e5 + 3.0e4, 0.0, 0.0, 1.47e7 + 1.5e6);
+        let j = Matrix2::new(1.0, 0.0, 0.0, f64::cos(phi));
+        let expect = j * m.try_inverse().unwrap() * v.b();
+        assert!((v.b_bar(phi) - expect).norm() < 1e-12 * expect.norm());
+    }
+
+    #[test]
+    fn f_bar_is_the_derivative_of_x2() {
+        // x2 = [p, r cos φ]: d/dt x2 from the plant must equal F̄ + B̄ δ (no waves).
+        let v = VesselModel::new(Vessel::TABLE1).unwrap();
+        let (phi, p, r) = (0.2, 0.05, -0.03);
+        let delta = Vector2::new(0.02, -0.01);
+        let x = SVector::<f64, 6>::from([phi, 0.4, p, r, 0.0, 0.0]);
+        let d = v.derivative(&x, &delta, &Vector2::zeros());
+        let x2dot_plant = Vector2::new(d[2], d[3] * phi.cos() - r * phi.sin() * p);
+        let x2 = Vector2::new(p, r * phi.cos());
+        let x2dot_model = v.f_bar(phi, &x2) + v.b_bar(phi) * delta;
+        assert!((x2dot_plant - x2dot_model).norm() < 1e-14);
+    }
+
+    #[test]
+    fn refuses_bad_vessels() {
+        let mut p = Vessel::TABLE1;
+        p.u0 = -1.0;
+        assert!(matches!(VesselModel::new(p), Err(Error::Invalid { field: "vessel.u0", .. })));
+        let mut p = Vessel::TABLE1;
+        p.k_p = f64::NAN;
+        assert!(matches!(VesselModel::new(p), Err(Error::Invalid { field: "vessel.k_p", .. })));
+        let mut p = Vessel::TABLE1;
+        p.k_delta_a = p.k_delta_r * p.n_delta_a / p.n_delta_r; // rank-1 B
+        assert!(matches!(VesselModel::new(p), Err(Error::Singular { .. })));
+        let mut p = Vessel::TABLE1;
+        p.k_pdot = p.ix; // Ix − K_ṗ = 0 and no coupling: M singular
+        assert!(matches!(VesselModel::new(p), Err(Error::Singular { .. })));
+    }
+
+    #[test]
+    fn servo_validation_names_the_field() {
+        let s = Servo { a2: [15.27, -1.0], b2: [22.18, 32.45] };
+        let e = s.validate().unwrap_err();
+        assert!(matches!(e, Error::Invalid { field: "servo.a2[1] (aileron)", value, .. } if value == -1.0));
+    }
+}

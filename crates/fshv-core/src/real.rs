@@ -1,0 +1,38 @@
+//! The scalar type of models and controllers: `f32` or `f64` (any nalgebra `RealField`
+//! that is `Copy`), so that single-precision FPUs run the same code as the simulator.
+use nalgebra::RealField;
+
+/// A real scalar: implemented for `f32` and `f64`.
+pub trait Real: RealField + Copy {}
+impl<T: RealField + Copy> Real for T {}
+
+/// A constant in `T` (exact for `f64`, rounded for `f32`).
+#[inline(always)]
+pub fn c<T: Real>(x: f64) -> T {
+    nalgebra::convert(x)
+}
+
+/// `x` as `f64`, for error messages and logs.
+#[inline(always)]
+pub fn to_f64<T: Real>(x: T) -> f64 {
+    nalgebra::try_convert(x).unwrap_or(f64::NAN)
+}
+
+/// sgn with sgn(0) = 0 (MODEL.md §4; `signum` would give ±1 at ±0).
+#[inline(always)]
+pub fn sgn<T: Real>(x: T) -> T {
+    if x > T::zero() {
+        T::one()
+    } else if x < T::zero() {
+        -T::one()
+    } else {
+        T::zero()
+    }
+}
+
+/// Wraps an angle to [−π, π) (the heading error of MODEL.md §4).
+#[inline(always)]
+pub fn wrap_pi<T: Real>(x: T) -> T {
+    let two_pi = T::two_pi();
+    x - two_pi * ((x + T::pi()) / two_pi).floor()
+}

@@ -1,0 +1,404 @@
+//! Irregular sea and wave moments (paper §4, "strip theory and equivalent energy
+//! division"; MODEL.md §8).
+//!
+//! ITTC/Pierson–Moskowitz spectrum `S(ω) = A ω⁻⁵ exp(−B ω⁻⁴)`, `A = 8.1e−3 g²`,
+//! `B = 3.11/Hs²`, cumulative energy `E(ω) = m0 exp(−B ω⁻⁴)`, `m0 = A/(4B)`. Dividing E
+//! into N bands of equal energy, component j = 1..N sits at its band's energy median
+//! `ω_j = (B / ln(N/(j − ½)))^{1/4}` with amplitude `a_j = √(2 m0/N)`, so `Σ a_j²/2 = m0`
+//! and `4√m0 = Hs`. Phases are uniform on [0, 2π) from a ChaCha8 stream of the seed.
+//!
+//! One deviation, by choice: with the printed constants `A/(4B) = 0.06266 Hs²`, not
+//! `Hs²/16` (3.11 rounds `4 · 8.1e−3 g² = 3.1183`), so `4√m0` would be 1.0013 Hs. By
+//! default the amplitudes are scaled to `m0 = Hs²/16` exactly, keeping the closed-form
+//! frequencies; `scale_to_hs = false` keeps `m0 = A/(4B)` as MODEL.md §8 prints it.
+//!
+//! Seen by the vessel at (X, Y, ψ) and time t (deep water, k_j = ω_j²/g):
+//!
+//! ```text
+//! θ_j = k_j (X cos μ_j + Y sin μ_j) − ω_j t + ε_j,   s_j = sin(μ_j − ψ)
+//! α_R = Σ a_j ω_j e^{−k_j d_s} cos θ_j s_j / u0
+//! α_A = Σ a_j ω_j e^{−k_j d_f} cos θ_j sin(k_j y_f s_j) / u0
+//! τ_w = B · [κ_R α_R, κ_A α_A]
+//! ```
+use crate::error::{check, Error, Result};
+use crate::model::{param_struct, VesselModel, GRAVITY};
+use nalgebra::Vector2;
+use rand::{RngExt, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+
+/// Largest number of components a sea may have (keeps memory and run time bounded).
+pub const MAX_COMPONENTS: usize = 100_000;
+
+param_struct!(
+    /// Where the struts and foils sit, and how strongly the orbital flow acts on them
+    /// relative to the flaps (MODEL.md §8). Metres and dimensionless ratios.
+    WaveGeometry, 5, {
+        /// Depth of the struts' centre of pressure, m.
+        d_s,
+        /// Depth of the aft foil, m.
+        d_f,
+        /// Half span of the aft foil's ailerons (lever of the antisymmetric incidence), m.
+        y_f,
+        /// Lift-slope ratio strut/rudder κ_R.
+        kappa_r,
+        /// Lift-slope ratio foil/aileron κ_A.
+        kappa_a,
+    }
+);
+
+impl WaveGeometry<f64> {
+    /// MODEL.md §8's assumed geometry.
+    pub const DEFAULT: WaveGeometry<f64> = WaveGeometry { d_s: 1.5, d_f: 2.0, y_f: 4.0, kappa_r: 1.5, kappa_a: 2.0 };
+
+    /// All finite and ≥ 0.
+    pub fn validate(&self) -> Result<()> {
+        const NAMES: [&str; 5] = [
+            "wave_geometry.d_s",
+            "wave_geometry.d_f",
+            "wave_geometry.y_f",
+            "wave_geometry.kappa_r",
+            "wave_geometry.kappa_a",
+        ];
+        for (name, v) in NAMES.iter().zip(self.to_array()) {
+            check(name, v, v >= 0.0, "finite and >= 0")?;
+        }
+        Ok(())
+    }
+}
+
+impl Default for WaveGeometry<f64> {
+    fn default() -> Self {
+        Self::DEFAULT
+    }
+}
+
+/// Wave spectra.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Spectrum {
+    /// ITTC / Pierson–Moskowitz, Hs only (closed-form division).
+    Ittc,
+    /// JONSWAP with peak period `tp` (s) and peakedness `gamma`, scaled to m0 = Hs²/16
+    /// (numerical division).
+    Jonswap {
+        /// Peak period, s.
+        tp: f64,
+        /// Peak enhancement γ ≥ 1.
+        gamma: f64,
+    },
+}
+
+impl Spectrum {
+    /// S(ω) in m²·s for significant height `hs` (m), before any scaling.
+    pub fn density(&self, hs: f64, omega: f64) -> f64 {
+        if omega <= 0.0 || hs <= 0.0 {
+            return 0.0;
+        }
+        match *self {
+            Spectrum::Ittc => {
+                let (a, b) = ittc_ab(hs);
+                a * omega.powi(-5) * (-b * omega.powi(-4)).exp()
+            }
+            Spectrum::Jonswap { tp, gamma } => {
+                let wp = 2.0 * core::f64::consts::PI / tp;
+                let sigma = if omega <= wp { 0.07 } else { 0.09 };
+                let r = (-(omega - wp).powi(2) / (2.0 * sigma * sigma * wp * wp)).exp();
+                // PM shape with the same peak, times γ^r; scaled to Hs afterwards.
+                let b = 1.25 * wp.powi(4);
+                omega.powi(-5) * (-b * omega.powi(-4)).exp() * gamma.powf(r)
+            }
+        }
+    }
+}
+
+/// A and B of the ITTC spectrum.
+pub fn ittc_ab(hs: f64) -> (f64, f64) {
+    (8.1e-3 * GRAVITY * GRAVITY, 3.11 / (hs * hs))
+}
+
+/// Wave components: frequency (rad/s), amplitude (m), phase (rad), direction of travel
+/// (rad, earth frame, from north towards east).
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct Components {
+    /// ω_j, rad/s.
+    pub omega: Vec<f64>,
+    /// a_j, m.
+    pub amplitude: Vec<f64>,
+    /// ε_j, rad.
+    pub phase: Vec<f64>,
+    /// μ_j, rad.
+    pub direction: Vec<f64>,
+}
+
+impl Components {
+    /// Checks lengths and values: equal lengths ≤ [`MAX_COMPONENTS`], ω > 0, a ≥ 0, all finite.
+    pub fn new(omega: Vec<f64>, amplitude: Vec<f64>, phase: Vec<f64>, direction: Vec<f64>) -> Result<Self> {
+        let n = omega.len();
+        for (name, len) in [("amplitude", amplitude.len()), ("phase", phase.len()), ("direction", direction.len())] {
+            if len != n {
+                return Err(Error::Invalid {
+                    field: match name {
+                        "amplitude" => "components.amplitude (length)",
+                        "phase" => "components.phase (length)",
+                        _ => "components.direction (length)",
+                    },
+                    value: len as f64,
+                    expected: "as long as components.omega",
+                });
+            }
+        }
+        check("components (count)", n as f64, n <= MAX_COMPONENTS, "at most 100000")?;
+        for j in 0..n {
+            check("components.omega", omega[j], omega[j] > 0.0, "finite and > 0 (rad/s)")?;
+            check("components.amplitude", amplitude[j], amplitude[j] >= 0.0, "finite and >= 0 (m)")?;
+            check("components.phase", phase[j], true, "finite (rad)")?;
+            check("components.direction", direction[j], true, "finite (rad)")?;
+        }
+        Ok(Self { omega, amplitude, phase, direction })
+    }
+
+    /// Equal-energy components of `spectrum` at significant height `hs` (m), all
+    /// travelling towards `direction` (rad), phases from `seed`. `hs = 0` is calm water
+    /// (no components). `scale_to_hs`: m0 = Hs²/16 exactly (else the ITTC A/(4B)).
+    pub fn equal_energy(
+        spectrum: Spectrum,
+        hs: f64,
+        n: usize,
+        direction: f64,
+        seed: u64,
+        scale_to_hs: bool,
+    ) -> Result<Self> {
+        check("hs", hs, hs >= 0.0, "finite and >= 0 (m)")?;
+        check("n_components", n as f64, n >= 1 && n <= MAX_COMPONENTS, "between 1 and 100000")?;
+        check("direction", direction, true, "finite")?;
+        if let Spectrum::Jonswap { tp, gamma } = spectrum {
+            check("tp", tp, tp > 0.0, "finite and > 0 (s)")?;
+            check("gamma", gamma, gamma >= 1.0, "finite and >= 1")?;
+        }
+        if hs == 0.0 {
+            return Ok(Self::default());
+        }
+        let m0 = match spectrum {
+            Spectrum::Ittc if !scale_to_hs => {
+                let (a, b) = ittc_ab(hs);
+                a / (4.0 * b)
+            }
+            _ => hs * hs / 16.0,
+        };
+        let omega: Vec<f64> = match spectrum {
+            Spectrum::Ittc => {
+                let (_, b) = ittc_ab(hs);
+                (1..=n).map(|j| (b / (n as f64 / (j as f64 - 0.5)).ln()).powf(0.25)).collect()
+            }
+            Spectrum::Jonswap { .. } => numeric_medians(&spectrum, hs, n),
+        };
+        let a = (2.0 * m0 / n as f64).sqrt();
+        let mut rng = ChaCha8Rng::seed_from_u64(seed);
+        let phase = (0..n).map(|_| rng.random::<f64>() * 2.0 * core::f64::consts::PI).collect();
+        Ok(Self { omega, amplitude: vec![a; n], phase, direction: vec![direction; n] })
+    }
+
+    /// Number of components.
+    pub fn len(&self) -> usize {
+        self.omega.len()
+    }
+
+    /// No components (calm water).
+    pub fn is_empty(&self) -> bool {
+        self.omega.is_empty()
+    }
+
+    /// m0 = Σ a_j²/2, m².
+    pub fn m0(&self) -> f64 {
+        self.amplitude.iter().map(|a| 0.5 * a * a).sum()
+    }
+
+    /// Significant height 4√m0, m.
+    pub fn hs(&self) -> f64 {
+        4.0 * self.m0().sqrt()
+    }
+
+    /// Elevation ζ = Σ a_j cos θ_j at time `t` (s) and position (north, east) (m).
+    pub fn elevation(&self, t: f64, north: f64, east: f64) -> f64 {
+        (0..self.len())
+            .map(|j| {
+                let k = self.omega[j] * self.omega[j] / GRAVITY;
+                let mu = self.direction[j];
+                let theta = k * (north * mu.cos() + east * mu.sin()) - self.omega[j] * t + self.phase[j];
+                self.amplitude[j] * theta.cos()
+            })
+            .sum()
+    }
+}
+
+/// Energy medians of N equal-energy bands of a spectrum, by quadrature of E(ω).
+fn numeric_medians(spectrum: &Spectrum, hs: f64, n: usize) -> Vec<f64> {
+    // Grid fine enough for 1e-6 relative frequencies; the tails beyond hold < 1e-12 of m0.
+    let (lo, hi, steps) = (0.05, 12.0, 200_000usize);
+    let h = (hi - lo) / steps as f64;
+    let mut cum = Vec::with_capacity(steps + 1);
+    let mut acc = 0.0;
+    let mut prev = spectrum.density(hs, lo);
+    cum.push(0.0);
+    for i in 1..=steps {
+        let s = spectrum.density(hs, lo + i as f64 * h);
+        acc += 0.5 * h * (prev + s);
+        cum.push(acc);
+        prev = s;
+    }
+    let total = acc;
+    let mut out = Vec::with_capacity(n);
+    let mut i = 0;
+    for j in 1..=n {
+        let target = total * (j as f64 - 0.5) / n as f64;
+        while cum[i + 1] < target {
+            i += 1;
+        }
+        let f = (target - cum[i]) / (cum[i + 1] - cum[i]);
+        out.push(lo + (i as f64 + f) * h);
+    }
+    out
+}
+
+/// Components prepared for fast evaluation of the wave incidences at the vessel
+/// (per-component constants hoisted out of the time loop).
+#[derive(Debug, Clone, Default)]
+pub struct WaveField {
+    k: Vec<f64>,
+    omega: Vec<f64>,
+    phase: Vec<f64>,
+    cos_mu: Vec<f64>,
+    sin_mu: Vec<f64>,
+    gain_r: Vec<f64>, // κ_R a ω e^{−k d_s} / u0
+    gain_a: Vec<f64>, // κ_A a ω e^{−k d_f} / u0
+    ky: Vec<f64>,     // k y_f
+    b: nalgebra::Matrix2<f64>,
+}
+
+impl WaveField {
+    /// For a (validated) plant and geometry.
+    pub fn new(c: &Components, geo: &WaveGeometry, plant: &VesselModel<f64>) -> Result<Self> {
+        geo.validate()?;
+        let u0 = plant.p.u0;
+        let n = c.len();
+        let mut f = WaveField { b: *plant.b(), ..Default::default() };
+        for j in 0..n {
+            let (w, a, mu) = (c.omega[j], c.amplitude[j], c.direction[j]);
+            let k = w * w / GRAVITY;
+            f.k.push(k);
+            f.omega.push(w);
+            f.phase.push(c.phase[j]);
+            f.cos_mu.push(mu.cos());
+            f.sin_mu.push(mu.sin());
+            f.gain_r.push(geo.kappa_r * a * w * (-k * geo.d_s).exp() / u0);
+            f.gain_a.push(geo.kappa_a * a * w * (-k * geo.d_f).exp() / u0);
+            f.ky.push(k * geo.y_f);
+        }
+        Ok(f)
+    }
+
+    /// [κ_R α_R, κ_A α_A] at time `t` (s), position (X, Y) (m) and heading ψ (rad).
+    #[inline]
+    pub fn incidence(&self, t: f64, x: f64, y: f64, psi: f64) -> Vector2<f64> {
+        let (sp, cp) = psi.sin_cos();
+        let (mut ar, mut aa) = (0.0, 0.0);
+        for j in 0..self.k.len() {
+            let theta = self.k[j] * (x * self.cos_mu[j] + y * self.sin_mu[j]) - self.omega[j] * t + self.phase[j];
+            // sin(μ − ψ) = sin μ cos ψ − cos μ sin ψ
+            let s = self.sin_mu[j] * cp - self.cos_mu[j] * sp;
+            let ct = theta.cos();
+            ar += self.gain_r[j] * ct * s;
+            aa += self.gain_a[j] * ct * (self.ky[j] * s).sin();
+        }
+        Vector2::new(ar, aa)
+    }
+
+    /// Wave moment τ_w = B [κ_R α_R, κ_A α_A] (roll, yaw), N·m.
+    #[inline]
+    pub fn moment(&self, t: f64, x: f64, y: f64, psi: f64) -> Vector2<f64> {
+        if self.k.is_empty() {
+            return Vector2::zeros();
+        }
+        self.b * self.incidence(t, x, y, psi)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::model::Vessel;
+
+    #[test]
+    fn equal_energy_components_hold_hs_and_the_closed_form() {
+        for &(hs, n) in &[(1.5, 50usize), (0.3, 1), (4.0, 777)] {
+            let c = Components::equal_energy(Spectrum::Ittc, hs, n, 0.5, 7, true).unwrap();
+            assert!((c.hs() - hs).abs() < 1e-9 * hs, "hs {} vs {hs}", c.hs());
+            let (a, b) = ittc_ab(hs);
+            let m0 = a / (4.0 * b);
+            for j in 0..n {
+                // each ω_j is its band's energy median: E(ω_j)/m0 = (j + ½)/N
+                let e = (-b * c.omega[j].powi(-4)).exp();
+                assert!((e - (j as f64 + 0.5) / n as f64).abs() < 1e-12);
+                assert!(c.phase[j] >= 0.0 && c.phase[j] < 2.0 * core::f64::consts::PI);
+            }
+            let raw = Components::equal_energy(Spectrum::Ittc, hs, n, 0.5, 7, false).unwrap();
+            assert!((raw.m0() - m0).abs() < 1e-12 * m0);
+            assert_eq!(raw.omega, c.omega);
+            assert!(c.omega.windows(2).all(|w| w[0] < w[1]));
+        }
+    }
+
+    #[test]
+    fn the_seed_alone_decides_the_phases() {
+        let a = Components::equal_energy(Spectrum::Ittc, 1.5, 50, 0.0, 3, true).unwrap();
+        let b = Components::equal_energy(Spectrum::Ittc, 2.5, 50, 1.0, 3, true).unwrap();
+        let c = Components::equal_energy(Spectrum::Ittc, 1.5, 50, 0.0, 4, true).unwrap();
+        assert_eq!(a.phase, b.phase);
+        assert_ne!(a.phase, c.phase);
+    }
+
+    #[test]
+    fn jonswap_is_divided_numerically_into_equal_energy() {
+        let sp = Spectrum::Jonswap { tp: 6.0, gamma: 3.3 };
+        let c = Components::equal_energy(sp, 2.0, 40, 0.0, 1, true).unwrap();
+        assert!((c.hs() - 2.0).abs() < 1e-9);
+        let wp = 2.0 * core::f64::consts::PI / 6.0;
+        let median = 0.5 * (c.omega[19] + c.omega[20]);
+        assert!((median / wp - 1.0).abs() < 0.15, "median {median} near the peak {wp}");
+    }
+
+    #[test]
+    fn elevation_variance_gives_hs() {
+        let c = Components::equal_energy(Spectrum::Ittc, 1.5, 50, 0.0, 11, true).unwrap();
+        let (n, dt) = (36_000, 0.1);
+        let var = (0..n).map(|i| c.elevation(i as f64 * dt, 0.0, 0.0).powi(2)).sum::<f64>() / n as f64;
+        assert!((4.0 * var.sqrt() / 1.5 - 1.0).abs() < 0.05, "4σ = {}", 4.0 * var.sqrt());
+    }
+
+    #[test]
+    fn moments_follow_the_strip_formula() {
+        let c = Components::new(vec![0.8, 1.1], vec![0.2, 0.1], vec![0.3, 2.0], vec![0.5, 1.0]).unwrap();
+        let plant = VesselModel::new(Vessel::TABLE1).unwrap();
+        let geo = WaveGeometry::DEFAULT;
+        let f = WaveField::new(&c, &geo, &plant).unwrap();
+        let (t, x, y, psi) = (3.0, 40.0, -7.0, 0.2);
+        let (mut ar, mut aa) = (0.0, 0.0);
+        for j in 0..2 {
+            let k = c.omega[j].powi(2) / GRAVITY;
+            let th = k * (x * c.direction[j].cos() + y * c.direction[j].sin()) - c.omega[j] * t + c.phase[j];
+            let s = (c.direction[j] - psi).sin();
+            ar += c.amplitude[j] * c.omega[j] * (-k * geo.d_s).exp() * th.cos() * s / 23.15;
+            aa += c.amplitude[j] * c.omega[j] * (-k * geo.d_f).exp() * th.cos() * (k * geo.y_f * s).sin() / 23.15;
+        }
+        let expect = plant.b() * Vector2::new(1.5 * ar, 2.0 * aa);
+        assert!((f.moment(t, x, y, psi) - expect).norm() < 1e-12 * expect.norm());
+    }
+
+    #[test]
+    fn bad_components_are_refused() {
+        assert!(Components::new(vec![1.0], vec![0.1, 0.2], vec![0.0], vec![0.0]).is_err());
+        assert!(Components::new(vec![-1.0], vec![0.1], vec![0.0], vec![0.0]).is_err());
+        assert!(Components::equal_energy(Spectrum::Ittc, -1.0, 5, 0.0, 0, true).is_err());
+        assert!(Components::equal_energy(Spectrum::Ittc, 1.0, 0, 0.0, 0, true).is_err());
+        assert!(Components::equal_energy(Spectrum::Ittc, 0.0, 5, 0.0, 0, true).unwrap().is_empty());
+    }
+}

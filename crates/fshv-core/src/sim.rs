@@ -1,0 +1,680 @@
+//! The multi-rate closed loop of MODEL.md §9 and its logging (std).
+//!
+//! One slow tick, t_k = k T_s, m even, T_f = T_s/m:
+//! 1. the slow controller samples the vessel and gives δ_cmd, held for the tick;
+//! 2. for j = 0..m−1 the fast controller samples (δ, δ̇) at t_k + j T_f and gives u_c,
+//!    held; one RK4 step of T_f advances the servo, d2 at the stage times;
+//! 3. one RK4 step of T_s advances the vessel, its stages using δ at t_k, t_k + T_s/2
+//!    (twice) and t_k + T_s from step 2, the waves evaluated at every stage;
+//! 4. one RK4 step advances the reference model.
+//!
+//! Sample k of the log holds the states at t_k, what the controllers computed at t_k
+//! (δ_cmd, the tick's first u_c and its f̂2, k1, ψ_d) and τ_w at t_k. A run stops at the
+//! first tick whose state is non-finite, rolls past 90° or makes B̄ singular: the log
+//! keeps the finite samples before it and says when.
+use crate::control::{
+    Dob, FastOutput, FastParams, Gains, Reference, ReferenceModel, Rise, RiseParams, ServoFeedback,
+    SlowOutput, StateFeedback, VesselMeasurement,
+};
+use crate::error::{check, Error, Result};
+use crate::metrics::{Metrics, MetricsAcc};
+use crate::model::{Servo, Vessel, VesselModel};
+use crate::sea::{Components, WaveField, WaveGeometry};
+use core::str::FromStr;
+use nalgebra::{SVector, Vector2};
+
+/// Most slow ticks one run may take (duration / slow_dt).
+pub const MAX_TICKS: usize = 200_000_000;
+/// Most slow-rate samples one log may hold (≈ 200 B each); decimate beyond.
+pub const MAX_LOGGED: usize = 5_000_000;
+/// Most fast-rate samples one fast log may hold (≈ 56 B each).
+pub const MAX_FAST_LOGGED: usize = 10_000_000;
+
+/// Which controller pair closes the loop.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum ControllerKind {
+    /// The paper's: RISE slow loop + DOB fast loop.
+    RiseDob,
+    /// The paper's baseline: feedback linearisation + PD, servo state feedback (MODEL.md §6).
+    StateFeedback,
+}
+
+impl ControllerKind {
+    /// The name used by the Python API.
+    pub fn name(&self) -> &'static str {
+        match self {
+            ControllerKind::RiseDob => "rise_dob",
+            ControllerKind::StateFeedback => "state_feedback",
+        }
+    }
+}
+
+impl FromStr for ControllerKind {
+    type Err = ();
+    fn from_str(s: &str) -> core::result::Result<Self, ()> {
+        match s {
+            "rise_dob" => Ok(ControllerKind::RiseDob),
+            "state_feedback" => Ok(ControllerKind::StateFeedback),
+            _ => Err(()),
+        }
+    }
+}
+
+/// Everything that defines a closed loop. The controllers use `vessel`/`servo` (the
+/// nominal model); the plant uses `plant_vessel`/`plant_servo` (the truth).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SimConfig {
+    /// Controllers' vessel model.
+    pub vessel: Vessel,
+    /// Controllers' servo model.
+    pub servo: Servo,
+    /// Gains.
+    pub gains: Gains,
+    /// Controller pair.
+    pub controller: ControllerKind,
+    /// T_s, s.
+    pub slow_dt: f64,
+    /// m = T_s / T_f, even ≥ 2.
+    pub fast_substeps: usize,
+    /// The simulated vessel.
+    pub plant_vessel: Vessel,
+    /// The simulated servo.
+    pub plant_servo: Servo,
+    /// Wave geometry of the plant.
+    pub wave_geometry: WaveGeometry,
+    /// Reference model ω, rad/s.
+    pub reference_wn: f64,
+    /// Reference model ζ.
+    pub reference_zeta: f64,
+    /// Optional slow-loop deflection limits, rad (none in MODEL.md).
+    pub delta_max: Option<[f64; 2]>,
+    /// Optional servo command limits (none in MODEL.md).
+    pub u_max: Option<[f64; 2]>,
+}
+
+impl Default for SimConfig {
+    fn default() -> Self {
+        Self {
+            vessel: Vessel::TABLE1,
+            servo: Servo::TABLE1,
+            gains: Gains::DEFAULT,
+            controller: ControllerKind::RiseDob,
+            slow_dt: 0.01,
+            fast_substeps: 20,
+            plant_vessel: Vessel::TABLE1,
+            plant_servo: Servo::TABLE1,
+            wave_geometry: WaveGeometry::DEFAULT,
+            reference_wn: 0.35,
+            reference_zeta: 1.0,
+            delta_max: None,
+            u_max: None,
+        }
+    }
+}
+
+/// d2(t) = bias + amplitude ⊙ sin(frequency · t), per surface (rad/s², rad/s).
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct ServoDisturbance {
+    /// Constant part, rad/s².
+    pub bias: [f64; 2],
+    /// Sine amplitude, rad/s².
+    pub amplitude: [f64; 2],
+    /// Sine angular frequency ω_d, rad/s.
+    pub frequency: [f64; 2],
+}
+
+impl ServoDisturbance {
+    /// d2 at time t.
+    #[inline(always)]
+    pub fn at(&self, t: f64) -> Vector2<f64> {
+        let mut d = Vector2::new(self.bias[0], self.bias[1]);
+        for i in 0..2 {
+            if self.amplitude[i] != 0.0 {
+                d[i] += self.amplitude[i] * (self.frequency[i] * t).sin();
+            }
+        }
+        d
+    }
+
+    fn validate(&self) -> Result<()> {
+        const B: [&str; 2] = ["servo_disturbance.bias[0]", "servo_disturbance.bias[1]"];
+        const A: [&str; 2] = ["servo_disturbance.amplitude[0]", "servo_disturbance.amplitude[1]"];
+        const F: [&str; 2] = ["servo_disturbance.frequency[0]", "servo_disturbance.frequency[1]"];
+        for i in 0..2 {
+            check(B[i], self.bias[i], true, "finite (rad/s^2)")?;
+            check(A[i], self.amplitude[i], true, "finite (rad/s^2)")?;
+            check(F[i], self.frequency[i], true, "finite (rad/s)")?;
+        }
+        Ok(())
+    }
+}
+
+/// Initial vessel state (rad, rad/s); the servo starts at rest at δ = 0.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Initial {
+    /// φ(0), rad.
+    pub roll: f64,
+    /// ψ(0), rad.
+    pub yaw: f64,
+    /// p(0), rad/s.
+    pub roll_rate: f64,
+    /// r(0), rad/s.
+    pub yaw_rate: f64,
+}
+
+/// What one run does.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RunOptions {
+    /// Course command ψ_c, rad (not wrapped).
+    pub course: f64,
+    /// Simulated time, s.
+    pub duration: f64,
+    /// Servo disturbance d2.
+    pub disturbance: ServoDisturbance,
+    /// Initial state.
+    pub initial: Initial,
+    /// Keep every `decimate`-th slow sample (1: all; 0: none, metrics only).
+    pub decimate: usize,
+    /// Also keep every fast substep's δ, δ̇ and u_c.
+    pub fast_log: bool,
+}
+
+impl Default for RunOptions {
+    fn default() -> Self {
+        Self {
+            course: 0.0,
+            duration: 1.0,
+            disturbance: ServoDisturbance::default(),
+            initial: Initial::default(),
+            decimate: 1,
+            fast_log: false,
+        }
+    }
+}
+
+/// The fast-rate log: every substep (t_k + j T_f), and the last tick's first.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct FastLog {
+    /// Time, s.
+    pub t: Vec<f64>,
+    /// δ, rad.
+    pub delta: Vec<[f64; 2]>,
+    /// δ̇, rad/s.
+    pub delta_rate: Vec<[f64; 2]>,
+    /// u_c.
+    pub u_c: Vec<[f64; 2]>,
+}
+
+/// The slow-rate log of a run (MODEL.md §9's rule), its metrics and its fate.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct Log {
+    /// t_k, s.
+    pub t: Vec<f64>,
+    /// φ, rad.
+    pub roll: Vec<f64>,
+    /// ψ, rad.
+    pub yaw: Vec<f64>,
+    /// p, rad/s.
+    pub roll_rate: Vec<f64>,
+    /// r, rad/s.
+    pub yaw_rate: Vec<f64>,
+    /// X, m.
+    pub north: Vec<f64>,
+    /// Y, m.
+    pub east: Vec<f64>,
+    /// k1 (0 for the baseline).
+    pub k1: Vec<f64>,
+    /// ψ_d, rad.
+    pub yaw_ref: Vec<f64>,
+    /// δ [rudder, aileron], rad.
+    pub delta: Vec<[f64; 2]>,
+    /// δ̇, rad/s.
+    pub delta_rate: Vec<[f64; 2]>,
+    /// δ_cmd, rad.
+    pub delta_cmd: Vec<[f64; 2]>,
+    /// First u_c of the tick.
+    pub u_c: Vec<[f64; 2]>,
+    /// Its f̂2, rad/s².
+    pub f2_hat: Vec<[f64; 2]>,
+    /// τ_w [roll, yaw], N·m.
+    pub wave_moment: Vec<[f64; 2]>,
+    /// Fast-rate log, when asked for.
+    pub fast: Option<FastLog>,
+    /// Time of the first non-finite / capsized / singular tick, if any.
+    pub diverged_at: Option<f64>,
+    /// Why it diverged.
+    pub diverged_reason: Option<String>,
+    /// Metrics over the samples reached.
+    pub metrics: Metrics,
+}
+
+impl Log {
+    fn with_capacity(n: usize) -> Self {
+        let v = || Vec::with_capacity(n);
+        Self {
+            t: v(),
+            roll: v(),
+            yaw: v(),
+            roll_rate: v(),
+            yaw_rate: v(),
+            north: v(),
+            east: v(),
+            k1: v(),
+            yaw_ref: v(),
+            delta: Vec::with_capacity(n),
+            delta_rate: Vec::with_capacity(n),
+            delta_cmd: Vec::with_capacity(n),
+            u_c: Vec::with_capacity(n),
+            f2_hat: Vec::with_capacity(n),
+            wave_moment: Vec::with_capacity(n),
+            ..Default::default()
+        }
+    }
+}
+
+enum Slow {
+    Rise(Rise<f64>),
+    Sf(StateFeedback<f64>),
+}
+
+impl Slow {
+    #[inline]
+    fn step(&mut self, y: &VesselMeasurement<f64>, r: &Reference<f64>) -> Result<SlowOutput<f64>> {
+        match self {
+            Slow::Rise(c) => c.step(y, r),
+            Slow::Sf(c) => c.step(y, r),
+        }
+    }
+}
+
+enum Fast {
+    Dob(Dob<f64>),
+    Fb(ServoFeedback<f64>),
+}
+
+impl Fast {
+    #[inline]
+    fn step(&mut self, cmd: &Vector2<f64>, z1: &Vector2<f64>, z2: &Vector2<f64>) -> Result<FastOutput<f64>> {
+        match self {
+            Fast::Dob(c) => c.step(cmd, z1, z2),
+            Fast::Fb(c) => c.step(cmd, z1, z2),
+        }
+    }
+}
+
+/// A validated closed loop, reusable for any number of runs (and shareable across threads).
+#[derive(Debug, Clone)]
+pub struct Simulator {
+    cfg: SimConfig,
+    plant: VesselModel<f64>,
+}
+
+/// Number of slow ticks for a duration: ⌈duration / T_s⌉ within 1e-9 of a tick.
+pub fn ticks(duration: f64, slow_dt: f64) -> usize {
+    let x = duration / slow_dt;
+    let r = x.round();
+    if (x - r).abs() <= 1e-9 * r.max(1.0) {
+        r as usize
+    } else {
+        x.ceil() as usize
+    }
+}
+
+impl Simulator {
+    /// Validates every part of the configuration; the error names the field and value.
+    pub fn new(cfg: SimConfig) -> Result<Self> {
+        check("slow_dt", cfg.slow_dt, cfg.slow_dt > 0.0 && cfg.slow_dt <= 10.0, "finite, > 0 and <= 10 (s)")?;
+        let m = cfg.fast_substeps;
+        check("fast_substeps", m as f64, m >= 2 && m % 2 == 0 && m <= 100_000, "an even integer >= 2 (and <= 100000)")?;
+        cfg.gains.validate()?;
+        VesselModel::new(cfg.vessel)?;
+        cfg.servo.validate()?;
+        let plant = VesselModel::new(cfg.plant_vessel).map_err(|e| prefix_plant(e))?;
+        cfg.plant_servo.validate().map_err(|e| prefix_plant(e))?;
+        cfg.wave_geometry.validate()?;
+        let s = Self { cfg, plant };
+        s.controllers()?; // checks the reference model and limits too
+        Ok(s)
+    }
+
+    /// The configuration.
+    pub fn config(&self) -> &SimConfig {
+        &self.cfg
+    }
+
+    fn controllers(&self) -> Result<(Slow, Fast, ReferenceModel<f64>)> {
+        let c = &self.cfg;
+        let tf = c.slow_dt / c.fast_substeps as f64;
+        let mut fp = FastParams::from_gains(&c.gains, c.servo, tf);
+        fp.u_max = c.u_max;
+        let (slow, fast) = match c.controller {
+            ControllerKind::RiseDob => {
+                let mut rp = RiseParams::from_gains(&c.gains, c.slow_dt);
+                rp.delta_max = c.delta_max;
+                (Slow::Rise(Rise::new(rp, c.vessel)?), Fast::Dob(Dob::new(&fp)?))
+            }
+            ControllerKind::StateFeedback => (
+                Slow::Sf(StateFeedback::new(c.gains.kp_sf, c.gains.kd_sf, c.vessel, c.delta_max)?),
+                Fast::Fb(ServoFeedback::new(&fp)?),
+            ),
+        };
+        let refm = ReferenceModel::new(c.reference_wn, c.reference_zeta, c.slow_dt)?;
+        Ok((slow, fast, refm))
+    }
+
+    /// Checks the options of a run against this configuration.
+    pub fn check_options(&self, o: &RunOptions) -> Result<usize> {
+        check("course", o.course, true, "finite (rad)")?;
+        check("duration", o.duration, o.duration > 0.0, "finite and > 0 (s)")?;
+        let n = ticks(o.duration, self.cfg.slow_dt);
+        check("duration", o.duration, n <= MAX_TICKS, "at most 200 million slow ticks (duration / slow_dt)")?;
+        o.disturbance.validate()?;
+        let i = &o.initial;
+        check("initial.roll", i.roll, i.roll.abs() < core::f64::consts::FRAC_PI_2, "finite and within ±90° (rad)")?;
+        check("initial.yaw", i.yaw, true, "finite (rad)")?;
+        check("initial.roll_rate", i.roll_rate, true, "finite (rad/s)")?;
+        check("initial.yaw_rate", i.yaw_rate, true, "finite (rad/s)")?;
+        if o.decimate > 0 {
+            let logged = n / o.decimate + 1;
+            check("duration", o.duration, logged <= MAX_LOGGED, "short enough to log at most 5 million samples: pass a larger decimate")?;
+        }
+        if o.fast_log {
+            let fast = n.saturating_mul(self.cfg.fast_substeps) + 1;
+            check("duration", o.duration, fast <= MAX_FAST_LOGGED, "short enough for at most 10 million fast-log samples: turn fast_log off or shorten the run")?;
+        }
+        Ok(n)
+    }
+
+    /// Runs the closed loop in the sea `sea` (empty: calm water).
+    pub fn run(&self, o: &RunOptions, sea: &Components) -> Result<Log> {
+        let n = self.check_options(o)?;
+        let field = WaveField::new(sea, &self.cfg.wave_geometry, &self.plant)?;
+        let mut eng = Engine::new(self, &field, o)?;
+        let cap = if o.decimate > 0 { n / o.decimate + 1 } else { 0 };
+        let mut log = Log::with_capacity(cap);
+        if o.fast_log {
+            let nf = n * self.cfg.fast_substeps + 1;
+            log.fast = Some(FastLog {
+                t: Vec::with_capacity(nf),
+                delta: Vec::with_capacity(nf),
+                delta_rate: Vec::with_capacity(nf),
+                u_c: Vec::with_capacity(nf),
+            });
+        }
+        let mut acc = MetricsAcc::new(o.course, n as f64 * self.cfg.slow_dt);
+        for k in 0..=n {
+            let res = eng.tick(k == n, log.fast.as_mut());
+            let stop = match res {
+                Ok((s, stop)) => {
+                    acc.push(s.t, s.x[0], s.x[1], s.reference.yaw, [s.z1[0], s.z1[1]], [s.fast.u_c[0], s.fast.u_c[1]]);
+                    if o.decimate > 0 && k % o.decimate == 0 {
+                        log.push(&s);
+                    }
+                    stop
+                }
+                Err(stop) => Some(stop),
+            };
+            match stop {
+                None => {}
+                Some(stop) => {
+                    log.diverged_at = Some(stop.t);
+                    log.diverged_reason = Some(stop.reason);
+                    break;
+                }
+            }
+        }
+        if let (Some(t_stop), Some(fl)) = (log.diverged_at, log.fast.as_mut()) {
+            // keep the fast log to the slow samples kept
+            let keep = fl.t.iter().take_while(|&&t| t < t_stop - 1e-12).count();
+            fl.t.truncate(keep);
+            fl.delta.truncate(keep);
+            fl.delta_rate.truncate(keep);
+            fl.u_c.truncate(keep);
+        }
+        log.metrics = acc.finish();
+        Ok(log)
+    }
+}
+
+fn prefix_plant(e: Error) -> Error {
+    match e {
+        Error::Invalid { field, value, expected } => Error::Invalid {
+            field: match field.strip_prefix("vessel.") {
+                Some(_) => plant_name(field),
+                None => match field.strip_prefix("servo.") {
+                    Some(_) => plant_name(field),
+                    None => field,
+                },
+            },
+            value,
+            expected,
+        },
+        Error::Singular { what, det } => Error::Singular { what: plant_name(what), det },
+        other => other,
+    }
+}
+
+/// "vessel.x" → "plant_vessel.x" (static names for the no-heap error type).
+fn plant_name(field: &'static str) -> &'static str {
+    const MAP: &[(&str, &str)] = &[
+        ("vessel.u0", "plant_vessel.u0"),
+        ("vessel.m", "plant_vessel.m"),
+        ("vessel.ix", "plant_vessel.ix"),
+        ("vessel.iz", "plant_vessel.iz"),
+        ("vessel.gm_t", "plant_vessel.gm_t"),
+        ("vessel.k_p", "plant_vessel.k_p"),
+        ("vessel.k_r", "plant_vessel.k_r"),
+        ("vessel.k_rphiphi", "plant_vessel.k_rphiphi"),
+        ("vessel.n_p", "plant_vessel.n_p"),
+        ("vessel.n_r", "plant_vessel.n_r"),
+        ("vessel.n_rrphi", "plant_vessel.n_rrphi"),
+        ("vessel.k_pdot", "plant_vessel.k_pdot"),
+        ("vessel.k_rdot", "plant_vessel.k_rdot"),
+        ("vessel.n_pdot", "plant_vessel.n_pdot"),
+        ("vessel.n_rdot", "plant_vessel.n_rdot"),
+        ("vessel.x_g", "plant_vessel.x_g"),
+        ("vessel.k_delta_r", "plant_vessel.k_delta_r"),
+        ("vessel.k_delta_a", "plant_vessel.k_delta_a"),
+        ("vessel.n_delta_r", "plant_vessel.n_delta_r"),
+        ("vessel.n_delta_a", "plant_vessel.n_delta_a"),
+        ("vessel.M (inertia with added mass)", "plant_vessel.M (inertia with added mass)"),
+        ("vessel.B (control moments)", "plant_vessel.B (control moments)"),
+        ("servo.a2[0] (rudder)", "plant_servo.a2[0] (rudder)"),
+        ("servo.a2[1] (aileron)", "plant_servo.a2[1] (aileron)"),
+        ("servo.b2[0] (rudder)", "plant_servo.b2[0] (rudder)"),
+        ("servo.b2[1] (aileron)", "plant_servo.b2[1] (aileron)"),
+    ];
+    MAP.iter().find(|(a, _)| *a == field).map(|(_, b)| *b).unwrap_or(field)
+}
+
+/// What one tick computed at t_k (before advancing).
+#[derive(Debug, Clone, Copy)]
+pub struct Sample {
+    /// t_k, s.
+    pub t: f64,
+    /// Vessel state [φ, ψ, p, r, X, Y] at t_k.
+    pub x: SVector<f64, 6>,
+    /// δ at t_k.
+    pub z1: Vector2<f64>,
+    /// δ̇ at t_k.
+    pub z2: Vector2<f64>,
+    /// Slow controller output.
+    pub slow: SlowOutput<f64>,
+    /// The tick's first fast output.
+    pub fast: FastOutput<f64>,
+    /// Reference at t_k.
+    pub reference: Reference<f64>,
+    /// τ_w at t_k.
+    pub tau: Vector2<f64>,
+}
+
+impl Log {
+    fn push(&mut self, s: &Sample) {
+        let x = &s.x;
+        self.t.push(s.t);
+        self.roll.push(x[0]);
+        self.yaw.push(x[1]);
+        self.roll_rate.push(x[2]);
+        self.yaw_rate.push(x[3]);
+        self.north.push(x[4]);
+        self.east.push(x[5]);
+        self.k1.push(s.slow.k1);
+        self.yaw_ref.push(s.reference.yaw);
+        self.delta.push([s.z1[0], s.z1[1]]);
+        self.delta_rate.push([s.z2[0], s.z2[1]]);
+        self.delta_cmd.push([s.slow.delta_cmd[0], s.slow.delta_cmd[1]]);
+        self.u_c.push([s.fast.u_c[0], s.fast.u_c[1]]);
+        self.f2_hat.push([s.fast.f2_hat[0], s.fast.f2_hat[1]]);
+        self.wave_moment.push([s.tau[0], s.tau[1]]);
+    }
+}
+
+/// Why a run stopped early.
+#[derive(Debug, Clone)]
+pub struct Stop {
+    /// When, s.
+    pub t: f64,
+    /// Why.
+    pub reason: String,
+}
+
+/// The state of one run in progress: plant, controllers, time. [`Engine::tick`] is one
+/// slow tick of MODEL.md §9.
+pub struct Engine<'a> {
+    sim: &'a Simulator,
+    field: &'a WaveField,
+    slow: Slow,
+    fast: Fast,
+    refm: ReferenceModel<f64>,
+    course: f64,
+    dist: ServoDisturbance,
+    k: usize,
+    x: SVector<f64, 6>,
+    z1: Vector2<f64>,
+    z2: Vector2<f64>,
+}
+
+impl<'a> Engine<'a> {
+    /// A run from the initial state of `o`.
+    pub fn new(sim: &'a Simulator, field: &'a WaveField, o: &RunOptions) -> Result<Self> {
+        let (slow, fast, mut refm) = sim.controllers()?;
+        let i = o.initial;
+        refm.reset(i.yaw);
+        Ok(Self {
+            sim,
+            field,
+            slow,
+            fast,
+            refm,
+            course: o.course,
+            dist: o.disturbance,
+            k: 0,
+            x: SVector::<f64, 6>::from([i.roll, i.yaw, i.roll_rate, i.yaw_rate, 0.0, 0.0]),
+            z1: Vector2::zeros(),
+            z2: Vector2::zeros(),
+        })
+    }
+
+    #[inline(always)]
+    fn tau(&self, t: f64, x: &SVector<f64, 6>) -> Vector2<f64> {
+        self.field.moment(t, x[4], x[5], x[1])
+    }
+
+    /// One slow tick at t_k: controllers, then (unless `last`) the plant and the
+    /// reference advance to t_{k+1}. Returns what was computed at t_k, and a [`Stop`] if
+    /// the state at t_{k+1} is non-finite or capsized; `Err` if the controllers could
+    /// not act at t_k (the sample is then lost).
+    #[inline]
+    pub fn tick(&mut self, last: bool, mut fast_log: Option<&mut FastLog>) -> core::result::Result<(Sample, Option<Stop>), Stop> {
+        let cfg = &self.sim.cfg;
+        let ts = cfg.slow_dt;
+        let m = cfg.fast_substeps;
+        let tf = ts / m as f64;
+        let t = self.k as f64 * ts;
+        let x = self.x;
+        let y = VesselMeasurement { roll: x[0], yaw: x[1], roll_rate: x[2], yaw_rate: x[3] };
+        let reference = self.refm.output();
+        let slow = self.slow.step(&y, &reference).map_err(|e| Stop { t, reason: format!("slow controller: {e}") })?;
+        let tau = self.tau(t, &x);
+        let (z1_0, z2_0) = (self.z1, self.z2);
+        let mut first = FastOutput::default();
+        let mut delta_mid = self.z1;
+        let servo = &cfg.plant_servo;
+        for j in 0..m {
+            let tj = t + j as f64 * tf;
+            let out = self
+                .fast
+                .step(&slow.delta_cmd, &self.z1, &self.z2)
+                .map_err(|e| Stop { t, reason: format!("fast controller: {e}") })?;
+            if let Some(fl) = fast_log.as_deref_mut() {
+                fl.t.push(tj);
+                fl.delta.push([self.z1[0], self.z1[1]]);
+                fl.delta_rate.push([self.z2[0], self.z2[1]]);
+                fl.u_c.push([out.u_c[0], out.u_c[1]]);
+            }
+            if j == 0 {
+                first = out;
+                if last {
+                    break;
+                }
+            }
+            let (z1, z2) = servo_rk4(servo, &self.dist, self.z1, self.z2, &out.u_c, tj, tf);
+            self.z1 = z1;
+            self.z2 = z2;
+            if j + 1 == m / 2 {
+                delta_mid = self.z1;
+            }
+        }
+        let sample = Sample { t, x, z1: z1_0, z2: z2_0, slow, fast: first, reference, tau };
+        if last {
+            return Ok((sample, None));
+        }
+        // Vessel: RK4 over T_s with δ from the servo's run and waves at every stage.
+        let plant = &self.sim.plant;
+        let (h, h2) = (ts, 0.5 * ts);
+        let k1 = plant.derivative(&x, &z1_0, &tau);
+        let x2 = x + k1 * h2;
+        let k2 = plant.derivative(&x2, &delta_mid, &self.tau(t + h2, &x2));
+        let x3 = x + k2 * h2;
+        let k3 = plant.derivative(&x3, &delta_mid, &self.tau(t + h2, &x3));
+        let x4 = x + k3 * h;
+        let k4 = plant.derivative(&x4, &self.z1, &self.tau(t + h, &x4));
+        self.x = x + (k1 + (k2 + k3) * 2.0 + k4) * (h / 6.0);
+        let _ = self.refm.step(self.course);
+        self.k += 1;
+        let t1 = self.k as f64 * ts;
+        let finite = self.x.iter().chain(self.z1.iter()).chain(self.z2.iter()).all(|v| v.is_finite());
+        let stop = if !finite {
+            Some(Stop { t: t1, reason: "the state became non-finite".into() })
+        } else if self.x[0].abs() > core::f64::consts::FRAC_PI_2 {
+            Some(Stop { t: t1, reason: format!("rolled past 90 deg (roll = {:.1} deg)", self.x[0].to_degrees()) })
+        } else {
+            None
+        };
+        Ok((sample, stop))
+    }
+}
+
+/// One RK4 step of T_f of the servo with u_c held and d2 at the stage times.
+#[inline(always)]
+pub fn servo_rk4(
+    servo: &Servo,
+    dist: &ServoDisturbance,
+    z1: Vector2<f64>,
+    z2: Vector2<f64>,
+    u: &Vector2<f64>,
+    t: f64,
+    h: f64,
+) -> (Vector2<f64>, Vector2<f64>) {
+    let h2 = 0.5 * h;
+    let dm = dist.at(t + h2);
+    let a1 = servo.accel(&z2, u, &dist.at(t));
+    let v2 = z2 + a1 * h2;
+    let a2 = servo.accel(&v2, u, &dm);
+    let v3 = z2 + a2 * h2;
+    let a3 = servo.accel(&v3, u, &dm);
+    let v4 = z2 + a3 * h;
+    let a4 = servo.accel(&v4, u, &dist.at(t + h));
+    let s = h / 6.0;
+    (z1 + (z2 + (v2 + v3) * 2.0 + v4) * s, z2 + (a1 + (a2 + a3) * 2.0 + a4) * s)
+}
