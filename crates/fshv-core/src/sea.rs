@@ -26,6 +26,11 @@ use nalgebra::Vector2;
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
+/// Default direction of travel of the waves, deg from north (the Python `Sea`).
+pub const DEFAULT_DIRECTION_DEG: f64 = 45.0;
+/// Default number of components (the Python `Sea`).
+pub const DEFAULT_N_COMPONENTS: usize = 50;
+
 /// Largest number of components a sea may have (keeps memory and run time bounded).
 pub const MAX_COMPONENTS: usize = 100_000;
 
@@ -108,6 +113,43 @@ impl Spectrum {
             }
         }
     }
+}
+
+impl Spectrum {
+    /// The spectrum the components are drawn from, S(ω) in m²·s, scaled as
+    /// [`Components::equal_energy`] scales it (m0 = Hs²/16 if `scale_to_hs`; JONSWAP always).
+    pub fn scaled_density(&self, hs: f64, omega: &[f64], scale_to_hs: bool) -> Vec<f64> {
+        let scale = match self {
+            _ if hs <= 0.0 => 0.0,
+            Spectrum::Ittc if !scale_to_hs => 1.0,
+            Spectrum::Ittc => {
+                let (a, b) = ittc_ab(hs);
+                (hs * hs / 16.0) / (a / (4.0 * b))
+            }
+            Spectrum::Jonswap { .. } => (hs * hs / 16.0) / cumulative(self, hs).1,
+        };
+        omega.iter().map(|&w| scale * self.density(hs, w)).collect()
+    }
+}
+
+/// Quadrature grid of the numerical division: (ω_lo, step, steps).
+const GRID: (f64, f64, usize) = (0.05, (12.0 - 0.05) / 200_000.0, 200_000);
+
+/// Cumulative energy of the (unscaled) density on [`GRID`], and its total.
+fn cumulative(spectrum: &Spectrum, hs: f64) -> (Vec<f64>, f64) {
+    // Fine enough for 1e-6 relative frequencies; the tails beyond hold < 1e-12 of m0.
+    let (lo, h, steps) = GRID;
+    let mut cum = Vec::with_capacity(steps + 1);
+    let mut acc = 0.0;
+    let mut prev = spectrum.density(hs, lo);
+    cum.push(0.0);
+    for i in 1..=steps {
+        let s = spectrum.density(hs, lo + i as f64 * h);
+        acc += 0.5 * h * (prev + s);
+        cum.push(acc);
+        prev = s;
+    }
+    (cum, acc)
 }
 
 /// A and B of the ITTC spectrum.
@@ -232,20 +274,8 @@ impl Components {
 
 /// Energy medians of N equal-energy bands of a spectrum, by quadrature of E(ω).
 fn numeric_medians(spectrum: &Spectrum, hs: f64, n: usize) -> Vec<f64> {
-    // Grid fine enough for 1e-6 relative frequencies; the tails beyond hold < 1e-12 of m0.
-    let (lo, hi, steps) = (0.05, 12.0, 200_000usize);
-    let h = (hi - lo) / steps as f64;
-    let mut cum = Vec::with_capacity(steps + 1);
-    let mut acc = 0.0;
-    let mut prev = spectrum.density(hs, lo);
-    cum.push(0.0);
-    for i in 1..=steps {
-        let s = spectrum.density(hs, lo + i as f64 * h);
-        acc += 0.5 * h * (prev + s);
-        cum.push(acc);
-        prev = s;
-    }
-    let total = acc;
+    let (cum, total) = cumulative(spectrum, hs);
+    let (lo, h, _) = GRID;
     let mut out = Vec::with_capacity(n);
     let mut i = 0;
     for j in 1..=n {

@@ -678,3 +678,175 @@ pub fn servo_rk4(
     let s = h / 6.0;
     (z1 + (z2 + (v2 + v3) * 2.0 + v4) * s, z2 + (a1 + (a2 + a3) * 2.0 + a4) * s)
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::sea::Spectrum;
+
+    fn turn(cfg: SimConfig, course_deg: f64, duration: f64, sea: &Components, dist: ServoDisturbance) -> Log {
+        let sim = Simulator::new(cfg).unwrap();
+        let o = RunOptions { course: course_deg.to_radians(), duration, disturbance: dist, ..Default::default() };
+        sim.run(&o, sea).unwrap()
+    }
+
+    #[test]
+    fn servo_open_loop_step_matches_the_closed_form() {
+        // δ̈ = −a δ̇ + b u from rest: δ̇ = (bu/a)(1 − e^{−at}), δ = (bu/a)(t − (1 − e^{−at})/a).
+        let servo = Servo::TABLE1;
+        let u = Vector2::new(0.3, -0.2);
+        let (mut z1, mut z2) = (Vector2::zeros(), Vector2::zeros());
+        let h = 0.0005;
+        let dist = ServoDisturbance::default();
+        for k in 0..2000 {
+            let (a, b) = servo_rk4(&servo, &dist, z1, z2, &u, k as f64 * h, h);
+            z1 = a;
+            z2 = b;
+        }
+        let t = 1.0;
+        for i in 0..2 {
+            let (a, b) = (servo.a2[i], servo.b2[i]);
+            let w = b * u[i] / a;
+            let rate = w * (1.0 - (-a * t).exp());
+            let pos = w * (t - (1.0 - (-a * t).exp()) / a);
+            assert!((z2[i] - rate).abs() < 1e-10 * w.abs(), "rate {i}: {} vs {rate}", z2[i]);
+            assert!((z1[i] - pos).abs() < 1e-10 * w.abs(), "position {i}: {} vs {pos}", z1[i]);
+        }
+    }
+
+    #[test]
+    fn calm_water_turn_settles_on_the_command_with_little_roll() {
+        let log = turn(SimConfig::default(), 60.0, 40.0, &Components::default(), ServoDisturbance::default());
+        assert!(log.diverged_at.is_none());
+        let end = log.yaw.last().unwrap().to_degrees();
+        assert!((end - 60.0).abs() < 0.02, "ends at {end}°");
+        let max_roll = log.roll.iter().fold(0.0f64, |m, r| m.max(r.abs())).to_degrees();
+        assert!(max_roll < 0.1, "max roll {max_roll}°");
+        assert!(log.metrics.settling_time_s.is_finite() && log.metrics.settling_time_s < 40.0);
+        // the metrics are those of the logged arrays
+        assert!((log.metrics.max_roll_deg - max_roll).abs() < 1e-12);
+    }
+
+    #[test]
+    fn frames_north_east_follow_the_heading() {
+        // Straight running at ψ = 30° in calm water: nothing excites roll or yaw.
+        let sim = Simulator::new(SimConfig::default()).unwrap();
+        let psi = 30f64.to_radians();
+        let o = RunOptions {
+            course: psi,
+            duration: 10.0,
+            initial: Initial { yaw: psi, ..Default::default() },
+            ..Default::default()
+        };
+        let log = sim.run(&o, &Components::default()).unwrap();
+        let (t, x, y) = (*log.t.last().unwrap(), *log.north.last().unwrap(), *log.east.last().unwrap());
+        assert!((x - 23.15 * t * psi.cos()).abs() < 1e-9 && (y - 23.15 * t * psi.sin()).abs() < 1e-9);
+        assert!(log.roll.iter().all(|r| r.abs() < 1e-15) && log.yaw.iter().all(|v| (v - psi).abs() < 1e-15));
+    }
+
+    #[test]
+    fn the_short_way_and_the_long_way() {
+        // −10° turns to port; 350° turns 350° to starboard (MODEL.md §7).
+        let log = turn(SimConfig::default(), -10.0, 40.0, &Components::default(), ServoDisturbance::default());
+        assert!(log.yaw.iter().all(|&v| v <= 1e-12));
+        let log = turn(SimConfig::default(), 350.0, 120.0, &Components::default(), ServoDisturbance::default());
+        let end = log.yaw.last().unwrap().to_degrees();
+        assert!((end - 350.0).abs() < 0.05, "ends at {end}");
+    }
+
+    #[test]
+    fn paper_gains_diverge_and_the_log_stays_finite() {
+        let cfg = SimConfig { gains: Gains::PAPER, ..Default::default() };
+        let log = turn(cfg, 60.0, 30.0, &Components::default(), ServoDisturbance::default());
+        let at = log.diverged_at.expect("MODEL.md §10: eq. (79) diverges with this servo");
+        assert!(at < 30.0);
+        assert!(log.roll.iter().chain(log.yaw.iter()).all(|v| v.is_finite()));
+        assert!(log.roll.iter().all(|r| r.abs() <= core::f64::consts::FRAC_PI_2));
+        assert!(*log.t.last().unwrap() < at);
+    }
+
+    /// The same closed loop, all plant states (vessel and servo) integrated together by
+    /// RK4 at T_f/2, the controllers sampled and held exactly as in the scheme.
+    fn monolithic(cfg: &SimConfig, o: &RunOptions, sea: &Components) -> Vec<f64> {
+        let sim = Simulator::new(*cfg).unwrap();
+        let field = WaveField::new(sea, &cfg.wave_geometry, &sim.plant).unwrap();
+        let (mut slow, mut fast, mut refm) = sim.controllers().unwrap();
+        refm.reset(o.initial.yaw);
+        let n = ticks(o.duration, cfg.slow_dt);
+        let m = cfg.fast_substeps;
+        let tf = cfg.slow_dt / m as f64;
+        let h = tf / 2.0;
+        let mut w = SVector::<f64, 10>::zeros();
+        w[1] = o.initial.yaw;
+        let f = |w: &SVector<f64, 10>, t: f64, u: &Vector2<f64>| -> SVector<f64, 10> {
+            let x = SVector::<f64, 6>::from_iterator(w.iter().take(6).copied());
+            let z1 = Vector2::new(w[6], w[7]);
+            let z2 = Vector2::new(w[8], w[9]);
+            let dx = sim.plant.derivative(&x, &z1, &field.moment(t, x[4], x[5], x[1]));
+            let dz2 = cfg.plant_servo.accel(&z2, u, &o.disturbance.at(t));
+            let mut d = SVector::<f64, 10>::zeros();
+            d.fixed_rows_mut::<6>(0).copy_from(&dx);
+            d[6] = z2[0];
+            d[7] = z2[1];
+            d[8] = dz2[0];
+            d[9] = dz2[1];
+            d
+        };
+        let mut yaw = Vec::new();
+        for k in 0..n {
+            let t = k as f64 * cfg.slow_dt;
+            yaw.push(w[1]);
+            let y = VesselMeasurement { roll: w[0], yaw: w[1], roll_rate: w[2], yaw_rate: w[3] };
+            let s = slow.step(&y, &refm.output()).unwrap();
+            for j in 0..m {
+                let out = fast.step(&s.delta_cmd, &Vector2::new(w[6], w[7]), &Vector2::new(w[8], w[9])).unwrap();
+                for q in 0..2 {
+                    let tq = t + (2 * j + q) as f64 * h;
+                    let k1 = f(&w, tq, &out.u_c);
+                    let k2 = f(&(w + k1 * (h / 2.0)), tq + h / 2.0, &out.u_c);
+                    let k3 = f(&(w + k2 * (h / 2.0)), tq + h / 2.0, &out.u_c);
+                    let k4 = f(&(w + k3 * h), tq + h, &out.u_c);
+                    w += (k1 + (k2 + k3) * 2.0 + k4) * (h / 6.0);
+                }
+            }
+            refm.step(o.course).unwrap();
+        }
+        yaw.push(w[1]);
+        yaw
+    }
+
+    #[test]
+    fn multi_rate_scheme_agrees_with_a_monolithic_rk4() {
+        // MODEL.md §9: about 1e−7 rad in heading over a 60° turn in waves.
+        let sea = Components::equal_energy(Spectrum::Ittc, 1.5, 20, 30f64.to_radians(), 5, true).unwrap();
+        let cfg = SimConfig::default();
+        let o = RunOptions {
+            course: 60f64.to_radians(),
+            duration: 20.0,
+            disturbance: ServoDisturbance { bias: [10.0, -5.0], amplitude: [3.0, 2.0], frequency: [2.0, 3.0] },
+            ..Default::default()
+        };
+        let log = Simulator::new(cfg).unwrap().run(&o, &sea).unwrap();
+        let mono = monolithic(&cfg, &o, &sea);
+        let worst = log.yaw.iter().zip(&mono).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
+        println!("multi-rate vs monolithic RK4: max heading difference {worst:.3e} rad");
+        assert!(worst < 1e-6, "{worst}");
+        assert!(worst > 0.0, "the two schemes are different schemes");
+    }
+
+    #[test]
+    fn refuses_bad_configurations() {
+        let bad = |cfg: SimConfig| Simulator::new(cfg).unwrap_err().to_string();
+        assert!(bad(SimConfig { fast_substeps: 3, ..Default::default() }).contains("fast_substeps = 3"));
+        assert!(bad(SimConfig { fast_substeps: 0, ..Default::default() }).contains("fast_substeps"));
+        assert!(bad(SimConfig { slow_dt: -0.01, ..Default::default() }).contains("slow_dt = -0.01"));
+        let mut pv = Vessel::TABLE1;
+        pv.iz = f64::INFINITY;
+        assert!(bad(SimConfig { plant_vessel: pv, ..Default::default() }).contains("plant_vessel.iz = inf"));
+        let sim = Simulator::new(SimConfig::default()).unwrap();
+        let o = RunOptions { duration: 0.0, ..Default::default() };
+        assert!(sim.run(&o, &Components::default()).unwrap_err().to_string().contains("duration = 0"));
+        let o = RunOptions { duration: 1e9, ..Default::default() };
+        assert!(sim.run(&o, &Components::default()).is_err());
+    }
+}

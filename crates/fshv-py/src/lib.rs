@@ -1,1 +1,612 @@
-fn f(){}
+//! `fshv._core`: the thin PyO3 layer over `fshv-core`. Conversion, GIL release and error
+//! mapping only: every default, check and computation lives in the Rust core.
+//! Parameter sets cross as plain dicts (so the Python objects stay picklable) and
+//! results come back as numpy arrays built here, without per-sample Python work.
+use fshv_core::control::Gains;
+use fshv_core::metrics::METRIC_NAMES;
+use fshv_core::model::{Servo, Vessel};
+use fshv_core::sea::{Components, Spectrum, WaveGeometry};
+use fshv_core::sim::{Initial, Log, RunOptions, ServoDisturbance, SimConfig, Simulator};
+use numpy::ndarray::Array2;
+use numpy::{PyArray1, PyArray2, PyReadonlyArray1};
+use pyo3::exceptions::{PyTypeError, PyValueError};
+use pyo3::prelude::*;
+use pyo3::types::{PyDict, PyList, PyTuple};
+
+fn value_error(e: fshv_core::Error) -> PyErr {
+    PyValueError::new_err(e.to_string())
+}
+
+/// A float field, with a TypeError naming it when it is not a real number.
+fn float_of(obj: &Bound<'_, PyAny>, field: &str) -> PyResult<f64> {
+    if obj.is_instance_of::<pyo3::types::PyBool>() {
+        return Err(PyTypeError::new_err(format!("{field} must be a real number, got bool {obj}")));
+    }
+    obj.extract::<f64>().map_err(|_| {
+        let ty = obj.get_type().name().map(|n| n.to_string()).unwrap_or_else(|_| "?".into());
+        PyTypeError::new_err(format!("{field} must be a real number, got {ty} {}", short_repr(obj)))
+    })
+}
+
+fn short_repr(obj: &Bound<'_, PyAny>) -> String {
+    let r = obj.repr().map(|r| r.to_string()).unwrap_or_default();
+    if r.len() > 60 {
+        format!("{}...", &r[..60])
+    } else {
+        r
+    }
+}
+
+/// A per-surface pair: a sequence of two numbers, or one number for both.
+fn pair_of(obj: &Bound<'_, PyAny>, field: &str) -> PyResult<[f64; 2]> {
+    if let Ok(x) = float_of(obj, field) {
+        return Ok([x, x]);
+    }
+    if obj.is_instance_of::<pyo3::types::PyString>() {
+        return Err(PyTypeError::new_err(format!("{field} must be a number or a pair (rudder, aileron), got str")));
+    }
+    let items: Vec<Bound<'_, PyAny>> = obj
+        .try_iter()
+        .map_err(|_| PyTypeError::new_err(format!("{field} must be a number or a pair (rudder, aileron), got {}", short_repr(obj))))?
+        .collect::<PyResult<_>>()?;
+    if items.len() != 2 {
+        return Err(PyValueError::new_err(format!(
+            "{field} must have 2 entries (rudder, aileron), got {}: {}",
+            items.len(),
+            short_repr(obj)
+        )));
+    }
+    Ok([float_of(&items[0], &format!("{field}[0]"))?, float_of(&items[1], &format!("{field}[1]"))?])
+}
+
+/// Refuses keys of `d` that are not in `known`.
+fn no_unknown(d: &Bound<'_, PyDict>, what: &str, known: &[&str]) -> PyResult<()> {
+    for k in d.keys() {
+        let name: String = k.extract().map_err(|_| PyTypeError::new_err(format!("{what} keys must be str, got {}", short_repr(&k))))?;
+        if !known.contains(&name.as_str()) {
+            return Err(PyValueError::new_err(format!("unknown {what} field {name:?}; known: {}", known.join(", "))));
+        }
+    }
+    Ok(())
+}
+
+fn get<'py>(d: &Bound<'py, PyDict>, key: &str) -> PyResult<Option<Bound<'py, PyAny>>> {
+    Ok(d.get_item(key)?.filter(|v| !v.is_none()))
+}
+
+fn as_dict<'py>(obj: &Bound<'py, PyAny>, what: &str) -> PyResult<Bound<'py, PyDict>> {
+    obj.cast::<PyDict>()
+        .cloned()
+        .map_err(|_| PyTypeError::new_err(format!("{what} must be a dict, got {}", short_repr(obj))))
+}
+
+fn vessel_of(obj: &Bound<'_, PyAny>, prefix: &str) -> PyResult<Vessel> {
+    let d = as_dict(obj, prefix)?;
+    no_unknown(&d, prefix, &Vessel::<f64>::NAMES)?;
+    let mut a = Vessel::TABLE1.to_array();
+    for (i, name) in Vessel::<f64>::NAMES.iter().enumerate() {
+        if let Some(v) = get(&d, name)? {
+            a[i] = float_of(&v, &format!("{prefix}.{name}"))?;
+        }
+    }
+    Ok(Vessel::from_array(a))
+}
+
+fn servo_of(obj: &Bound<'_, PyAny>, prefix: &str) -> PyResult<Servo> {
+    let d = as_dict(obj, prefix)?;
+    no_unknown(&d, prefix, &["a2", "b2"])?;
+    let mut s = Servo::TABLE1;
+    if let Some(v) = get(&d, "a2")? {
+        s.a2 = pair_of(&v, &format!("{prefix}.a2"))?;
+    }
+    if let Some(v) = get(&d, "b2")? {
+        s.b2 = pair_of(&v, &format!("{prefix}.b2"))?;
+    }
+    Ok(s)
+}
+
+const GAIN_NAMES: [&str; 12] =
+    ["alpha1", "alpha2", "alpha3", "beta", "k1_0", "k1_max", "c1", "c2", "eps", "l", "kp_sf", "kd_sf"];
+
+fn gains_of(obj: &Bound<'_, PyAny>) -> PyResult<Gains> {
+    let d = as_dict(obj, "gains")?;
+    no_unknown(&d, "gains", &GAIN_NAMES)?;
+    let mut g = Gains::DEFAULT;
+    let scalar = |name: &str, slot: &mut f64| -> PyResult<()> {
+        if let Some(v) = get(&d, name)? {
+            *slot = float_of(&v, &format!("gains.{name}"))?;
+        }
+        Ok(())
+    };
+    scalar("alpha1", &mut g.alpha1)?;
+    scalar("alpha2", &mut g.alpha2)?;
+    scalar("alpha3", &mut g.alpha3)?;
+    scalar("beta", &mut g.beta)?;
+    scalar("k1_0", &mut g.k1_0)?;
+    scalar("k1_max", &mut g.k1_max)?;
+    scalar("eps", &mut g.eps)?;
+    scalar("kp_sf", &mut g.kp_sf)?;
+    scalar("kd_sf", &mut g.kd_sf)?;
+    for (name, slot) in [("c1", &mut g.c1), ("c2", &mut g.c2), ("l", &mut g.l)] {
+        if let Some(v) = get(&d, name)? {
+            *slot = pair_of(&v, &format!("gains.{name}"))?;
+        }
+    }
+    Ok(g)
+}
+
+fn geometry_of(obj: &Bound<'_, PyAny>) -> PyResult<WaveGeometry> {
+    let d = as_dict(obj, "wave_geometry")?;
+    no_unknown(&d, "wave_geometry", &WaveGeometry::<f64>::NAMES)?;
+    let mut a = WaveGeometry::DEFAULT.to_array();
+    for (i, name) in WaveGeometry::<f64>::NAMES.iter().enumerate() {
+        if let Some(v) = get(&d, name)? {
+            a[i] = float_of(&v, &format!("wave_geometry.{name}"))?;
+        }
+    }
+    Ok(WaveGeometry::from_array(a))
+}
+
+const CONFIG_KEYS: [&str; 13] = [
+    "vessel",
+    "servo",
+    "gains",
+    "controller",
+    "slow_dt",
+    "fast_substeps",
+    "plant_vessel",
+    "plant_servo",
+    "wave_geometry",
+    "reference_wn",
+    "reference_zeta",
+    "delta_max",
+    "u_max",
+];
+
+/// SimConfig from a dict of its parts (missing parts: defaults; plant: the nominal one).
+fn config_of(d: &Bound<'_, PyDict>) -> PyResult<SimConfig> {
+    no_unknown(d, "Simulator", &CONFIG_KEYS)?;
+    let mut c = SimConfig::default();
+    if let Some(v) = get(d, "vessel")? {
+        c.vessel = vessel_of(&v, "vessel")?;
+    }
+    if let Some(v) = get(d, "servo")? {
+        c.servo = servo_of(&v, "servo")?;
+    }
+    c.plant_vessel = match get(d, "plant_vessel")? {
+        Some(v) => vessel_of(&v, "plant_vessel")?,
+        None => c.vessel,
+    };
+    c.plant_servo = match get(d, "plant_servo")? {
+        Some(v) => servo_of(&v, "plant_servo")?,
+        None => c.servo,
+    };
+    if let Some(v) = get(d, "gains")? {
+        c.gains = gains_of(&v)?;
+    }
+    if let Some(v) = get(d, "wave_geometry")? {
+        c.wave_geometry = geometry_of(&v)?;
+    }
+    if let Some(v) = get(d, "controller")? {
+        let name: String = v.extract().map_err(|_| PyTypeError::new_err(format!("controller must be a str, got {}", short_repr(&v))))?;
+        c.controller = name.parse().map_err(|_| {
+            PyValueError::new_err(format!("controller = {name:?} is unknown: use \"rise_dob\" or \"state_feedback\""))
+        })?;
+    }
+    if let Some(v) = get(d, "slow_dt")? {
+        c.slow_dt = float_of(&v, "slow_dt")?;
+    }
+    if let Some(v) = get(d, "fast_substeps")? {
+        c.fast_substeps = int_of(&v, "fast_substeps")?;
+    }
+    if let Some(v) = get(d, "reference_wn")? {
+        c.reference_wn = float_of(&v, "reference_wn")?;
+    }
+    if let Some(v) = get(d, "reference_zeta")? {
+        c.reference_zeta = float_of(&v, "reference_zeta")?;
+    }
+    if let Some(v) = get(d, "delta_max")? {
+        c.delta_max = Some(pair_of(&v, "delta_max")?);
+    }
+    if let Some(v) = get(d, "u_max")? {
+        c.u_max = Some(pair_of(&v, "u_max")?);
+    }
+    Ok(c)
+}
+
+fn int_of(obj: &Bound<'_, PyAny>, field: &str) -> PyResult<usize> {
+    if obj.is_instance_of::<pyo3::types::PyBool>() || obj.is_instance_of::<pyo3::types::PyFloat>() {
+        return Err(PyTypeError::new_err(format!("{field} must be an integer, got {}", short_repr(obj))));
+    }
+    let v: i64 = obj
+        .extract()
+        .map_err(|_| PyTypeError::new_err(format!("{field} must be an integer, got {}", short_repr(obj))))?;
+    if v < 0 {
+        return Err(PyValueError::new_err(format!("invalid {field} = {v}: must be >= 0")));
+    }
+    Ok(v as usize)
+}
+
+fn vessel_dict<'py>(py: Python<'py>, v: &Vessel) -> PyResult<Bound<'py, PyDict>> {
+    let d = PyDict::new(py);
+    for (name, x) in Vessel::<f64>::NAMES.iter().zip(v.to_array()) {
+        d.set_item(name, x)?;
+    }
+    Ok(d)
+}
+
+fn gains_dict<'py>(py: Python<'py>, g: &Gains) -> PyResult<Bound<'py, PyDict>> {
+    let d = PyDict::new(py);
+    d.set_item("alpha1", g.alpha1)?;
+    d.set_item("alpha2", g.alpha2)?;
+    d.set_item("alpha3", g.alpha3)?;
+    d.set_item("beta", g.beta)?;
+    d.set_item("k1_0", g.k1_0)?;
+    d.set_item("k1_max", g.k1_max)?;
+    d.set_item("c1", PyTuple::new(py, g.c1)?)?;
+    d.set_item("c2", PyTuple::new(py, g.c2)?)?;
+    d.set_item("eps", g.eps)?;
+    d.set_item("l", PyTuple::new(py, g.l)?)?;
+    d.set_item("kp_sf", g.kp_sf)?;
+    d.set_item("kd_sf", g.kd_sf)?;
+    Ok(d)
+}
+
+/// Every default of the product, from the one place they live (the Rust core).
+#[pyfunction]
+fn defaults(py: Python<'_>) -> PyResult<Bound<'_, PyDict>> {
+    let d = PyDict::new(py);
+    d.set_item("vessel", vessel_dict(py, &Vessel::TABLE1)?)?;
+    let s = PyDict::new(py);
+    s.set_item("a2", PyTuple::new(py, Servo::TABLE1.a2)?)?;
+    s.set_item("b2", PyTuple::new(py, Servo::TABLE1.b2)?)?;
+    d.set_item("servo", s)?;
+    let w = PyDict::new(py);
+    for (name, x) in WaveGeometry::<f64>::NAMES.iter().zip(WaveGeometry::DEFAULT.to_array()) {
+        w.set_item(name, x)?;
+    }
+    d.set_item("wave_geometry", w)?;
+    d.set_item("gains", gains_dict(py, &Gains::DEFAULT)?)?;
+    d.set_item("gains_paper", gains_dict(py, &Gains::PAPER)?)?;
+    let c = SimConfig::default();
+    let sim = PyDict::new(py);
+    sim.set_item("controller", c.controller.name())?;
+    sim.set_item("slow_dt", c.slow_dt)?;
+    sim.set_item("fast_substeps", c.fast_substeps)?;
+    sim.set_item("reference_wn", c.reference_wn)?;
+    sim.set_item("reference_zeta", c.reference_zeta)?;
+    d.set_item("simulator", sim)?;
+    let sea = PyDict::new(py);
+    sea.set_item("direction_deg", fshv_core::sea::DEFAULT_DIRECTION_DEG)?;
+    sea.set_item("n_components", fshv_core::sea::DEFAULT_N_COMPONENTS)?;
+    sea.set_item("seed", 0u64)?;
+    sea.set_item("spectrum", "ittc")?;
+    sea.set_item("jonswap_gamma", 3.3)?;
+    d.set_item("sea", sea)?;
+    let lim = PyDict::new(py);
+    lim.set_item("max_components", fshv_core::sea::MAX_COMPONENTS)?;
+    lim.set_item("max_ticks", fshv_core::sim::MAX_TICKS)?;
+    lim.set_item("max_logged", fshv_core::sim::MAX_LOGGED)?;
+    lim.set_item("max_fast_logged", fshv_core::sim::MAX_FAST_LOGGED)?;
+    d.set_item("limits", lim)?;
+    d.set_item("metric_names", PyList::new(py, METRIC_NAMES)?)?;
+    Ok(d)
+}
+
+/// Validates a vessel dict (ValueError/TypeError naming the field).
+#[pyfunction]
+#[pyo3(signature = (params, prefix = "vessel"))]
+fn check_vessel(params: &Bound<'_, PyAny>, prefix: &str) -> PyResult<()> {
+    let v = vessel_of(params, prefix)?;
+    fshv_core::model::VesselModel::new(v).map(|_| ()).map_err(|e| {
+        PyValueError::new_err(e.to_string().replacen("vessel.", &format!("{prefix}."), 1))
+    })
+}
+
+/// Validates a servo dict.
+#[pyfunction]
+#[pyo3(signature = (params, prefix = "servo"))]
+fn check_servo(params: &Bound<'_, PyAny>, prefix: &str) -> PyResult<()> {
+    servo_of(params, prefix)?
+        .validate()
+        .map_err(|e| PyValueError::new_err(e.to_string().replacen("servo.", &format!("{prefix}."), 1)))
+}
+
+/// Validates a gains dict.
+#[pyfunction]
+fn check_gains(params: &Bound<'_, PyAny>) -> PyResult<()> {
+    gains_of(params)?.validate().map_err(value_error)
+}
+
+/// Validates a wave-geometry dict.
+#[pyfunction]
+fn check_wave_geometry(params: &Bound<'_, PyAny>) -> PyResult<()> {
+    geometry_of(params)?.validate().map_err(value_error)
+}
+
+type Arrays4<'py> = (Bound<'py, PyArray1<f64>>, Bound<'py, PyArray1<f64>>, Bound<'py, PyArray1<f64>>, Bound<'py, PyArray1<f64>>);
+
+fn components_to_py<'py>(py: Python<'py>, c: Components) -> Arrays4<'py> {
+    (
+        PyArray1::from_vec(py, c.omega),
+        PyArray1::from_vec(py, c.amplitude),
+        PyArray1::from_vec(py, c.phase),
+        PyArray1::from_vec(py, c.direction),
+    )
+}
+
+fn spectrum_of(name: &str, tp: Option<f64>, gamma: f64, hs: f64) -> PyResult<Spectrum> {
+    match name {
+        "ittc" | "pm" => Ok(Spectrum::Ittc),
+        "jonswap" => {
+            // Without tp: the ITTC spectrum's peak period for this Hs.
+            let tp = match tp {
+                Some(t) => t,
+                None => {
+                    let (_, b) = fshv_core::sea::ittc_ab(hs.max(1e-9));
+                    2.0 * std::f64::consts::PI / (0.8 * b).powf(0.25)
+                }
+            };
+            Ok(Spectrum::Jonswap { tp, gamma })
+        }
+        other => Err(PyValueError::new_err(format!("spectrum = {other:?} is unknown: use \"ittc\" or \"jonswap\""))),
+    }
+}
+
+/// Equal-energy components of a spectrum: (omega, amplitude, phase, direction).
+#[pyfunction]
+#[pyo3(signature = (hs, direction, n_components, seed, spectrum = "ittc", tp = None, gamma = 3.3, scale_to_hs = true))]
+#[allow(clippy::too_many_arguments)]
+fn sea_components<'py>(
+    py: Python<'py>,
+    hs: &Bound<'py, PyAny>,
+    direction: &Bound<'py, PyAny>,
+    n_components: &Bound<'py, PyAny>,
+    seed: &Bound<'py, PyAny>,
+    spectrum: &str,
+    tp: Option<f64>,
+    gamma: f64,
+    scale_to_hs: bool,
+) -> PyResult<Arrays4<'py>> {
+    let hs = float_of(hs, "hs")?;
+    let direction = float_of(direction, "direction")?;
+    let n = int_of(n_components, "n_components")?;
+    let seed = seed_of(seed)?;
+    let sp = spectrum_of(spectrum, tp, gamma, hs)?;
+    let c = Components::equal_energy(sp, hs, n, direction, seed, scale_to_hs).map_err(value_error)?;
+    Ok(components_to_py(py, c))
+}
+
+/// The spectrum S(ω) (m²·s) the components of `sea_components` are drawn from.
+#[pyfunction]
+#[pyo3(signature = (hs, omega, spectrum = "ittc", tp = None, gamma = 3.3, scale_to_hs = true))]
+fn spectrum_density<'py>(
+    py: Python<'py>,
+    hs: &Bound<'py, PyAny>,
+    omega: &Bound<'py, PyAny>,
+    spectrum: &str,
+    tp: Option<f64>,
+    gamma: f64,
+    scale_to_hs: bool,
+) -> PyResult<Bound<'py, PyArray1<f64>>> {
+    let hs = float_of(hs, "hs")?;
+    if !(hs.is_finite() && hs >= 0.0) {
+        return Err(PyValueError::new_err(format!("invalid hs = {hs}: must be finite and >= 0 (m)")));
+    }
+    let sp = spectrum_of(spectrum, tp, gamma, hs)?;
+    let w = vec_of(omega, "omega")?;
+    Ok(PyArray1::from_vec(py, py.detach(|| sp.scaled_density(hs, &w, scale_to_hs))))
+}
+
+fn seed_of(obj: &Bound<'_, PyAny>) -> PyResult<u64> {
+    if obj.is_instance_of::<pyo3::types::PyBool>() || obj.is_instance_of::<pyo3::types::PyFloat>() {
+        return Err(PyTypeError::new_err(format!("seed must be an integer, got {}", short_repr(obj))));
+    }
+    obj.extract::<u64>().map_err(|_| match obj.extract::<i128>() {
+        Ok(v) => PyValueError::new_err(format!("invalid seed = {v}: must be an integer in [0, 2**64)")),
+        Err(_) => PyTypeError::new_err(format!("seed must be an integer, got {}", short_repr(obj))),
+    })
+}
+
+fn vec_of(obj: &Bound<'_, PyAny>, field: &str) -> PyResult<Vec<f64>> {
+    if let Ok(a) = obj.extract::<PyReadonlyArray1<'_, f64>>() {
+        return Ok(a.as_array().to_vec());
+    }
+    let np = obj.py().import("numpy")?;
+    let arr = np
+        .call_method1("asarray", (obj, "float64"))
+        .map_err(|e| PyTypeError::new_err(format!("{field} must be a 1-D array of numbers: {e}")))?;
+    let ndim: usize = arr.getattr("ndim")?.extract()?;
+    if ndim != 1 {
+        let shape = arr.getattr("shape")?;
+        return Err(PyValueError::new_err(format!("{field} must be 1-D, got shape {}", short_repr(&shape))));
+    }
+    let a: PyReadonlyArray1<'_, f64> = arr.extract()?;
+    Ok(a.as_array().to_vec())
+}
+
+fn components_of(obj: &Bound<'_, PyAny>) -> PyResult<Components> {
+    let t = obj.cast::<PyTuple>().map_err(|_| PyTypeError::new_err("components must be a tuple (omega, amplitude, phase, direction)"))?;
+    if t.len() != 4 {
+        return Err(PyValueError::new_err(format!("components must have 4 arrays, got {}", t.len())));
+    }
+    let f = |i: usize, name: &str| vec_of(&t.get_item(i)?, name);
+    Components::new(f(0, "omega")?, f(1, "amplitude")?, f(2, "phase")?, f(3, "direction")?).map_err(value_error)
+}
+
+/// Validates components and returns them as float64 arrays.
+#[pyfunction]
+fn check_components<'py>(py: Python<'py>, components: &Bound<'py, PyAny>) -> PyResult<Arrays4<'py>> {
+    Ok(components_to_py(py, components_of(components)?))
+}
+
+/// Elevation ζ(t) = Σ a_j cos θ_j at (north, east), for an array of times.
+#[pyfunction]
+#[pyo3(signature = (components, t, north = 0.0, east = 0.0))]
+fn sea_elevation<'py>(
+    py: Python<'py>,
+    components: &Bound<'py, PyAny>,
+    t: &Bound<'py, PyAny>,
+    north: f64,
+    east: f64,
+) -> PyResult<Bound<'py, PyArray1<f64>>> {
+    let c = components_of(components)?;
+    let t = vec_of(t, "t")?;
+    if let Some(bad) = t.iter().find(|x| !x.is_finite()) {
+        return Err(PyValueError::new_err(format!("invalid t = {bad}: times must be finite")));
+    }
+    if !north.is_finite() || !east.is_finite() {
+        return Err(PyValueError::new_err(format!("invalid position ({north}, {east}): must be finite")));
+    }
+    let out = py.detach(|| t.iter().map(|&ti| c.elevation(ti, north, east)).collect::<Vec<_>>());
+    Ok(PyArray1::from_vec(py, out))
+}
+
+fn pairs<'py>(py: Python<'py>, v: Vec<[f64; 2]>) -> Bound<'py, PyArray2<f64>> {
+    let n = v.len();
+    let flat: Vec<f64> = v.into_flattened();
+    PyArray2::from_owned_array(py, Array2::from_shape_vec((n, 2), flat).expect("n x 2"))
+}
+
+fn disturbance_of(obj: Option<&Bound<'_, PyAny>>) -> PyResult<ServoDisturbance> {
+    let mut d = ServoDisturbance::default();
+    let Some(obj) = obj.filter(|o| !o.is_none()) else { return Ok(d) };
+    if let Ok(dict) = obj.cast::<PyDict>() {
+        no_unknown(dict, "servo_disturbance", &["bias", "amplitude", "frequency"])?;
+        if let Some(v) = get(dict, "bias")? {
+            d.bias = pair_of(&v, "servo_disturbance.bias")?;
+        }
+        if let Some(v) = get(dict, "amplitude")? {
+            d.amplitude = pair_of(&v, "servo_disturbance.amplitude")?;
+        }
+        if let Some(v) = get(dict, "frequency")? {
+            d.frequency = pair_of(&v, "servo_disturbance.frequency")?;
+        }
+    } else {
+        d.bias = pair_of(obj, "servo_disturbance")?;
+    }
+    Ok(d)
+}
+
+fn initial_of(obj: Option<&Bound<'_, PyAny>>) -> PyResult<Initial> {
+    let mut i = Initial::default();
+    let Some(obj) = obj.filter(|o| !o.is_none()) else { return Ok(i) };
+    let d = as_dict(obj, "initial")?;
+    no_unknown(&d, "initial", &["roll", "yaw", "roll_rate", "yaw_rate"])?;
+    for (name, slot) in [("roll", &mut i.roll), ("yaw", &mut i.yaw), ("roll_rate", &mut i.roll_rate), ("yaw_rate", &mut i.yaw_rate)] {
+        if let Some(v) = get(&d, name)? {
+            *slot = float_of(&v, &format!("initial.{name}"))?;
+        }
+    }
+    Ok(i)
+}
+
+fn log_to_dict<'py>(py: Python<'py>, log: Log) -> PyResult<Bound<'py, PyDict>> {
+    let d = PyDict::new(py);
+    let metrics = PyDict::new(py);
+    for (name, v) in METRIC_NAMES.iter().zip(log.metrics.to_array()) {
+        metrics.set_item(name, v)?;
+    }
+    d.set_item("metrics", metrics)?;
+    d.set_item("diverged_at", log.diverged_at)?;
+    d.set_item("diverged_reason", log.diverged_reason)?;
+    d.set_item("t", PyArray1::from_vec(py, log.t))?;
+    d.set_item("roll", PyArray1::from_vec(py, log.roll))?;
+    d.set_item("yaw", PyArray1::from_vec(py, log.yaw))?;
+    d.set_item("roll_rate", PyArray1::from_vec(py, log.roll_rate))?;
+    d.set_item("yaw_rate", PyArray1::from_vec(py, log.yaw_rate))?;
+    d.set_item("north", PyArray1::from_vec(py, log.north))?;
+    d.set_item("east", PyArray1::from_vec(py, log.east))?;
+    d.set_item("k1", PyArray1::from_vec(py, log.k1))?;
+    d.set_item("yaw_ref", PyArray1::from_vec(py, log.yaw_ref))?;
+    d.set_item("delta", pairs(py, log.delta))?;
+    d.set_item("delta_rate", pairs(py, log.delta_rate))?;
+    d.set_item("delta_cmd", pairs(py, log.delta_cmd))?;
+    d.set_item("u_c", pairs(py, log.u_c))?;
+    d.set_item("f2_hat", pairs(py, log.f2_hat))?;
+    d.set_item("wave_moment", pairs(py, log.wave_moment))?;
+    match log.fast {
+        Some(f) => {
+            let fd = PyDict::new(py);
+            fd.set_item("t", PyArray1::from_vec(py, f.t))?;
+            fd.set_item("delta", pairs(py, f.delta))?;
+            fd.set_item("delta_rate", pairs(py, f.delta_rate))?;
+            fd.set_item("u_c", pairs(py, f.u_c))?;
+            d.set_item("fast", fd)?;
+        }
+        None => d.set_item("fast", py.None())?,
+    }
+    Ok(d)
+}
+
+/// The validated closed loop. Immutable and thread-safe: runs release the GIL.
+#[pyclass(frozen, module = "fshv._core", name = "Simulator")]
+struct PySimulator {
+    sim: Simulator,
+}
+
+#[pymethods]
+impl PySimulator {
+    #[new]
+    fn new(config: &Bound<'_, PyAny>) -> PyResult<Self> {
+        let d = as_dict(config, "Simulator config")?;
+        let cfg = config_of(&d)?;
+        Ok(Self { sim: Simulator::new(cfg).map_err(value_error)? })
+    }
+
+    /// One run; returns a dict of numpy arrays, metrics and the divergence outcome.
+    #[pyo3(signature = (course, duration, components = None, servo_disturbance = None, initial = None, decimate = None, fast_log = false))]
+    #[allow(clippy::too_many_arguments)]
+    fn run<'py>(
+        &self,
+        py: Python<'py>,
+        course: &Bound<'py, PyAny>,
+        duration: &Bound<'py, PyAny>,
+        components: Option<&Bound<'py, PyAny>>,
+        servo_disturbance: Option<&Bound<'py, PyAny>>,
+        initial: Option<&Bound<'py, PyAny>>,
+        decimate: Option<&Bound<'py, PyAny>>,
+        fast_log: bool,
+    ) -> PyResult<Bound<'py, PyDict>> {
+        let sea = match components.filter(|c| !c.is_none()) {
+            Some(c) => components_of(c)?,
+            None => Components::default(),
+        };
+        let o = RunOptions {
+            course: float_of(course, "course")?,
+            duration: float_of(duration, "duration")?,
+            disturbance: disturbance_of(servo_disturbance)?,
+            initial: initial_of(initial)?,
+            decimate: match decimate.filter(|d| !d.is_none()) {
+                Some(d) => int_of(d, "decimate")?,
+                None => 1,
+            },
+            fast_log,
+        };
+        self.sim.check_options(&o).map_err(value_error)?;
+        let log = py.detach(|| self.sim.run(&o, &sea)).map_err(value_error)?;
+        log_to_dict(py, log)
+    }
+
+    /// The controller name.
+    #[getter]
+    fn controller(&self) -> &'static str {
+        self.sim.config().controller.name()
+    }
+}
+
+#[pymodule]
+fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add("__version__", env!("CARGO_PKG_VERSION"))?;
+    m.add_function(wrap_pyfunction!(defaults, m)?)?;
+    m.add_function(wrap_pyfunction!(check_vessel, m)?)?;
+    m.add_function(wrap_pyfunction!(check_servo, m)?)?;
+    m.add_function(wrap_pyfunction!(check_gains, m)?)?;
+    m.add_function(wrap_pyfunction!(check_wave_geometry, m)?)?;
+    m.add_function(wrap_pyfunction!(check_components, m)?)?;
+    m.add_function(wrap_pyfunction!(sea_components, m)?)?;
+    m.add_function(wrap_pyfunction!(sea_elevation, m)?)?;
+    m.add_function(wrap_pyfunction!(spectrum_density, m)?)?;
+    m.add_class::<PySimulator>()?;
+    Ok(())
+}

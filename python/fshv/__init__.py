@@ -1,0 +1,32 @@
+"""fshv: course keeping of a fully submerged hydrofoil vessel in irregular waves.
+
+Implements Liu, Xu & Zhang (2017) as corrected by the project's MODEL.md: the roll/yaw
+vessel, the second-order flap servo, the RISE slow loop, the disturbance-observer fast
+loop, the standard singular-perturbation baseline, and equal-energy irregular seas. The
+engine is Rust (``fshv._core``); this package adds parameter objects, plots and a CLI.
+
+>>> import fshv
+>>> traj = fshv.Simulator().run(course_deg=60, duration=40)
+>>> round(float(traj.yaw[-1]) * 180 / 3.141592653589793, 1)
+60.0
+"""
+from . import _core
+from .params import DEFAULTS, Gains, Servo, Vessel, WaveGeometry
+from .sea import Sea
+from .simulator import METRIC_NAMES, FastLog, Simulator, Trajectory
+
+__version__ = _core.__version__
+
+__all__ = [
+    "Vessel",
+    "Servo",
+    "WaveGeometry",
+    "Gains",
+    "Sea",
+    "Simulator",
+    "Trajectory",
+    "FastLog",
+    "METRIC_NAMES",
+    "DEFAULTS",
+    "__version__",
+]

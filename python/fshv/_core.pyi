@@ -1,0 +1,51 @@
+"""Type stubs of the compiled module ``fshv._core`` (private: use the ``fshv`` package)."""
+from typing import Any, Dict, Mapping, Optional, Sequence, Tuple, Union
+
+import numpy as np
+import numpy.typing as npt
+
+__version__: str
+
+_F = npt.NDArray[np.float64]
+_Components = Tuple[_F, _F, _F, _F]
+
+def defaults() -> Dict[str, Any]: ...
+def check_vessel(params: Mapping[str, float], prefix: str = "vessel") -> None: ...
+def check_servo(params: Mapping[str, Any], prefix: str = "servo") -> None: ...
+def check_gains(params: Mapping[str, Any]) -> None: ...
+def check_wave_geometry(params: Mapping[str, float]) -> None: ...
+def check_components(components: Tuple[Any, Any, Any, Any]) -> _Components: ...
+def sea_components(
+    hs: float,
+    direction: float,
+    n_components: int,
+    seed: int,
+    spectrum: str = "ittc",
+    tp: Optional[float] = None,
+    gamma: float = 3.3,
+    scale_to_hs: bool = True,
+) -> _Components: ...
+def sea_elevation(components: _Components, t: npt.ArrayLike, north: float = 0.0, east: float = 0.0) -> _F: ...
+def spectrum_density(
+    hs: float,
+    omega: npt.ArrayLike,
+    spectrum: str = "ittc",
+    tp: Optional[float] = None,
+    gamma: float = 3.3,
+    scale_to_hs: bool = True,
+) -> _F: ...
+
+class Simulator:
+    def __init__(self, config: Mapping[str, Any]) -> None: ...
+    @property
+    def controller(self) -> str: ...
+    def run(
+        self,
+        course: float,
+        duration: float,
+        components: Optional[_Components] = None,
+        servo_disturbance: Union[None, float, Sequence[float], Mapping[str, Any]] = None,
+        initial: Optional[Mapping[str, float]] = None,
+        decimate: Optional[int] = None,
+        fast_log: bool = False,
+    ) -> Dict[str, Any]: ...

@@ -1,0 +1,99 @@
+"""Command line: ``fshv demo`` (a short study: both controllers, one turn in waves)."""
+from __future__ import annotations
+
+import argparse
+import math
+import sys
+import time
+from typing import Dict, List, Optional, Sequence
+
+from .params import Servo, Vessel
+from .sea import Sea
+from .simulator import Simulator
+
+
+def _table(rows: Dict[str, Dict[str, float]], keys: Sequence[str]) -> str:
+    names = list(rows)
+    w = max(len(k) for k in keys) + 2
+    head = " " * w + "".join(f"{n:>18}" for n in names)
+    lines = [head]
+    for k in keys:
+        cells = "".join(f"{rows[n][k]:>18.4g}" for n in names)
+        lines.append(f"{k:<{w}}{cells}")
+    return "\n".join(lines)
+
+
+def perturbed_plant(scale: float = 1.0):
+    """The demo's 'true' plant: the paper's model uncertainties as ±10–20 % changes of
+    hydrodynamic derivatives and servo speed (scale 1), the controllers keeping Table 1."""
+    v = Vessel()
+    pv = v.replace(
+        k_p=v.k_p * (1 + 0.2 * scale),
+        n_r=v.n_r * (1 - 0.2 * scale),
+        n_delta_r=v.n_delta_r * (1 - 0.15 * scale),
+        k_delta_a=v.k_delta_a * (1 - 0.15 * scale),
+        iz=v.iz * (1 + 0.1 * scale),
+    )
+    s = Servo()
+    ps = s.replace(a2=(s.a2[0] * (1 + 0.1 * scale), s.a2[1] * (1 - 0.1 * scale)))
+    return pv, ps
+
+
+def demo(out: str = "fshv_demo.png", course: float = 60.0, duration: float = 60.0, hs: float = 1.5, seed: int = 1) -> int:
+    sea = Sea(hs, direction_deg=30.0, n_components=50, seed=seed)
+    pv, ps = perturbed_plant()
+    dist = (10.0, -5.0)
+    trajs = {}
+    t0 = time.perf_counter()
+    for ctl in ("rise_dob", "state_feedback"):
+        sim = Simulator(controller=ctl, plant_vessel=pv, plant_servo=ps)
+        trajs[ctl] = sim.run(course, duration, sea=sea, servo_disturbance=dist)
+    elapsed = time.perf_counter() - t0
+    keys = [
+        "rms_heading_error_deg",
+        "max_heading_error_deg",
+        "rms_roll_deg",
+        "max_roll_deg",
+        "max_delta_r_deg",
+        "max_delta_a_deg",
+        "rms_u_c_r",
+        "rms_u_c_a",
+        "settling_time_s",
+        "steady_rms_heading_error_deg",
+        "diverged",
+    ]
+    print(f"fshv demo: {course:g} deg course change, {duration:g} s, Hs = {hs:g} m ITTC sea (50 components),")
+    print(f"perturbed plant and servo bias d2 = {dist} rad/s^2; two runs in {elapsed * 1e3:.0f} ms\n")
+    print(_table({k: v.metrics() for k, v in trajs.items()}, keys))
+    r, s = trajs["rise_dob"].metrics(), trajs["state_feedback"].metrics()
+    better = r["rms_heading_error_deg"] < s["rms_heading_error_deg"] and r["rms_roll_deg"] < s["rms_roll_deg"]
+    print(
+        "\nrise_dob vs state_feedback: "
+        + ("smaller rms heading error and rms roll" if better else "does NOT beat the baseline on both rms heading error and rms roll")
+    )
+    trajs["rise_dob"].plot(out, others=[trajs["state_feedback"]], title=f"{course:g}° course change in Hs = {hs:g} m")
+    print(f"plot written to {out}")
+    return 0
+
+
+def main(argv: Optional[List[str]] = None) -> int:
+    p = argparse.ArgumentParser(prog="fshv", description="FSHV course keeping: simulator and studies")
+    sub = p.add_subparsers(dest="cmd", required=True)
+    d = sub.add_parser("demo", help="one turn in waves, both controllers: summary table and a plot")
+    d.add_argument("--out", default="fshv_demo.png", help="plot file (PNG)")
+    d.add_argument("--course", type=float, default=60.0, help="course command, deg")
+    d.add_argument("--duration", type=float, default=60.0, help="simulated time, s")
+    d.add_argument("--hs", type=float, default=1.5, help="significant wave height, m")
+    d.add_argument("--seed", type=int, default=1, help="wave phase seed")
+    a = p.parse_args(argv)
+    try:
+        if a.cmd == "demo":
+            return demo(a.out, a.course, a.duration, a.hs, a.seed)
+    except (ValueError, TypeError) as e:
+        print(f"fshv: error: {e}", file=sys.stderr)
+        return 2
+    return 1
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())

@@ -1,0 +1,185 @@
+"""Parameter objects: keyword-constructible, frozen, with repr, equality and ``replace``.
+
+Every default comes from the Rust core (``fshv._core.defaults()``), and every check is the
+core's: a bad value raises ``ValueError`` (or ``TypeError``) naming the field and value.
+SI units throughout (m, s, kg, rad, N·m).
+"""
+from __future__ import annotations
+
+import dataclasses
+from dataclasses import dataclass
+from typing import Any, Dict, Tuple
+
+from . import _core
+
+DEFAULTS: Dict[str, Any] = _core.defaults()
+_V = DEFAULTS["vessel"]
+_S = DEFAULTS["servo"]
+_W = DEFAULTS["wave_geometry"]
+_G = DEFAULTS["gains"]
+
+Pair = Tuple[float, float]
+
+
+def _pair(name: str, value: Any) -> Pair:
+    """A per-surface value as a (rudder, aileron) tuple of floats (a number means both)."""
+    if isinstance(value, (int, float)) and not isinstance(value, bool):
+        return (float(value), float(value))
+    if isinstance(value, (str, bytes)):
+        raise TypeError(f"{name} must be a number or a pair (rudder, aileron), got {value!r}")
+    try:
+        items = list(value)
+    except TypeError:
+        raise TypeError(f"{name} must be a number or a pair (rudder, aileron), got {value!r}") from None
+    if len(items) != 2:
+        raise ValueError(f"{name} must have 2 entries (rudder, aileron), got {len(items)}: {value!r}")
+    out = []
+    for i, v in enumerate(items):
+        if isinstance(v, bool) or not isinstance(v, (int, float)) and not hasattr(v, "__float__"):
+            raise TypeError(f"{name}[{i}] must be a real number, got {v!r}")
+        out.append(float(v))
+    return (out[0], out[1])
+
+
+def _real(name: str, value: Any) -> float:
+    if isinstance(value, bool) or not (isinstance(value, (int, float)) or hasattr(value, "__float__")):
+        raise TypeError(f"{name} must be a real number, got {type(value).__name__} {value!r}")
+    try:
+        return float(value)
+    except (TypeError, ValueError):
+        raise TypeError(f"{name} must be a real number, got {value!r}") from None
+
+
+class _Params:
+    """Shared behaviour: ``replace(**changes)``, ``to_dict()``."""
+
+    _prefix = ""
+    _pairs: Tuple[str, ...] = ()
+
+    def __post_init__(self) -> None:
+        for f in dataclasses.fields(self):  # type: ignore[arg-type]
+            v = getattr(self, f.name)
+            name = f"{self._prefix}.{f.name}"
+            object.__setattr__(self, f.name, _pair(name, v) if f.name in self._pairs else _real(name, v))
+        self._check()
+
+    def _check(self) -> None:  # pragma: no cover - overridden
+        raise NotImplementedError
+
+    def replace(self, **changes: Any):
+        """A copy with some fields changed (validated again)."""
+        return dataclasses.replace(self, **changes)  # type: ignore[type-var]
+
+    def to_dict(self) -> Dict[str, Any]:
+        """The fields as a plain dict (what the Rust core takes)."""
+        return {f.name: getattr(self, f.name) for f in dataclasses.fields(self)}  # type: ignore[arg-type]
+
+
+@dataclass(frozen=True)
+class Vessel(_Params):
+    """Roll/yaw vessel, Table 1 of the paper with MODEL.md §2's assumed values.
+
+    u0 m/s; m kg; ix, iz, k_pdot, k_rdot, n_pdot, n_rdot kg·m²; gm_t, x_g m; damping
+    coefficients N·m·s/rad; control derivatives k_delta_*, n_delta_* N·m/rad.
+    """
+
+    u0: float = _V["u0"]
+    m: float = _V["m"]
+    ix: float = _V["ix"]
+    iz: float = _V["iz"]
+    gm_t: float = _V["gm_t"]
+    k_p: float = _V["k_p"]
+    k_r: float = _V["k_r"]
+    k_rphiphi: float = _V["k_rphiphi"]
+    n_p: float = _V["n_p"]
+    n_r: float = _V["n_r"]
+    n_rrphi: float = _V["n_rrphi"]
+    k_pdot: float = _V["k_pdot"]
+    k_rdot: float = _V["k_rdot"]
+    n_pdot: float = _V["n_pdot"]
+    n_rdot: float = _V["n_rdot"]
+    x_g: float = _V["x_g"]
+    k_delta_r: float = _V["k_delta_r"]
+    k_delta_a: float = _V["k_delta_a"]
+    n_delta_r: float = _V["n_delta_r"]
+    n_delta_a: float = _V["n_delta_a"]
+
+    _prefix = "vessel"
+
+    def _check(self) -> None:
+        _core.check_vessel(self.to_dict(), "vessel")
+
+
+@dataclass(frozen=True)
+class Servo(_Params):
+    """Hydrofoil-flap servo δ̈ = −a2 δ̇ + b2 u_c + d2, per surface (rudder, aileron).
+
+    a2 in 1/s (> 0: MODEL.md §3's sign fix), b2 in rad/s² per unit command.
+    """
+
+    a2: Pair = tuple(_S["a2"])  # type: ignore[assignment]
+    b2: Pair = tuple(_S["b2"])  # type: ignore[assignment]
+
+    _prefix = "servo"
+    _pairs = ("a2", "b2")
+
+    def _check(self) -> None:
+        _core.check_servo(self.to_dict(), "servo")
+
+
+@dataclass(frozen=True)
+class WaveGeometry(_Params):
+    """Where the struts and foils meet the orbital flow (MODEL.md §8): depths d_s, d_f (m),
+    aileron lever y_f (m), lift-slope ratios kappa_r, kappa_a."""
+
+    d_s: float = _W["d_s"]
+    d_f: float = _W["d_f"]
+    y_f: float = _W["y_f"]
+    kappa_r: float = _W["kappa_r"]
+    kappa_a: float = _W["kappa_a"]
+
+    _prefix = "wave_geometry"
+
+    def _check(self) -> None:
+        _core.check_wave_geometry(self.to_dict())
+
+
+@dataclass(frozen=True)
+class Gains(_Params):
+    """Controller gains (MODEL.md §10). Slow loop: alpha1, alpha2, alpha3, beta, k1_0,
+    k1_max (eqs. 38–44); fast loop: c1, c2, eps (s), l (1/s) per surface (eqs. 23–24);
+    baseline: kp_sf (1/s²), kd_sf (1/s). ``Gains()`` are the project's defaults,
+    ``Gains.paper()`` is eq. (79) as printed."""
+
+    alpha1: float = _G["alpha1"]
+    alpha2: float = _G["alpha2"]
+    alpha3: float = _G["alpha3"]
+    beta: float = _G["beta"]
+    k1_0: float = _G["k1_0"]
+    k1_max: float = _G["k1_max"]
+    c1: Pair = tuple(_G["c1"])  # type: ignore[assignment]
+    c2: Pair = tuple(_G["c2"])  # type: ignore[assignment]
+    eps: float = _G["eps"]
+    l: Pair = tuple(_G["l"])  # type: ignore[assignment]  # noqa: E741
+    kp_sf: float = _G["kp_sf"]
+    kd_sf: float = _G["kd_sf"]
+
+    _prefix = "gains"
+    _pairs = ("c1", "c2", "l")
+
+    def _check(self) -> None:
+        _core.check_gains(self.to_dict())
+
+    @classmethod
+    def paper(cls) -> "Gains":
+        """Eq. (79) as printed, k1(0) = 0 and k1_max = 100 (MODEL.md §10). Its slow gains
+        diverge with this servo: kept for study."""
+        return cls(**DEFAULTS["gains_paper"])
+
+    @classmethod
+    def default(cls) -> "Gains":
+        """The project's defaults (same as ``Gains()``)."""
+        return cls()
+
+
+__all__ = ["Vessel", "Servo", "WaveGeometry", "Gains", "DEFAULTS"]

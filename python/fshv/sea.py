@@ -1,0 +1,122 @@
+"""Irregular seas by equivalent energy division (MODEL.md §8), synthesised in Rust."""
+from __future__ import annotations
+
+import math
+from typing import Any, Dict, Optional
+
+import numpy as np
+
+from . import _core
+from .params import DEFAULTS
+
+_SD = DEFAULTS["sea"]
+
+
+class Sea:
+    """A sea state: wave components of a spectrum divided into equal-energy bands.
+
+    ``Sea(hs, direction_deg=45, n_components=50, seed=0, spectrum="ittc")``: significant
+    height hs (m), waves travelling towards ``direction_deg`` (from north towards east),
+    phases uniform on [0, 2π) decided by ``seed`` alone. ``spectrum`` is ``"ittc"``
+    (closed-form division) or ``"jonswap"`` (numerical; ``tp`` peak period in s,
+    ``gamma`` peakedness). Amplitudes satisfy 4·√(Σa²/2) = hs exactly
+    (``scale_to_hs=False`` keeps the ITTC constants' m0 = A/(4B), 0.26 % more energy).
+    ``hs = 0`` is calm water. Use :meth:`from_components` for given components.
+    """
+
+    __slots__ = ("_c", "hs", "direction_deg", "n_components", "seed", "spectrum", "_extra")
+
+    def __init__(
+        self,
+        hs: float,
+        direction_deg: float = _SD["direction_deg"],
+        n_components: int = _SD["n_components"],
+        seed: int = _SD["seed"],
+        spectrum: str = _SD["spectrum"],
+        *,
+        tp: Optional[float] = None,
+        gamma: float = _SD["jonswap_gamma"],
+        scale_to_hs: bool = True,
+    ) -> None:
+        if not isinstance(spectrum, str):
+            raise TypeError(f"spectrum must be a str, got {spectrum!r}")
+        if isinstance(direction_deg, bool) or not isinstance(direction_deg, (int, float, np.floating, np.integer)):
+            raise TypeError(f"direction_deg must be a real number, got {direction_deg!r}")
+        direction = math.radians(float(direction_deg))
+        self._c = _core.sea_components(hs, direction, n_components, seed, spectrum, tp, gamma, bool(scale_to_hs))
+        self.hs = float(hs)
+        self.direction_deg = float(direction_deg)
+        self.n_components = int(n_components)
+        self.seed = int(seed)
+        self.spectrum = spectrum
+        self._extra = {"tp": tp, "gamma": gamma, "scale_to_hs": bool(scale_to_hs)}
+
+    @classmethod
+    def from_components(cls, omega: Any, amplitude: Any, phase: Any, direction: Any) -> "Sea":
+        """A sea of given components: ω (rad/s), a (m), ε (rad), μ (rad, earth frame, the
+        direction of travel). Arrays of equal length; validated."""
+        self = cls.__new__(cls)
+        self._c = _core.check_components((omega, amplitude, phase, direction))
+        a = self._c[1]
+        self.hs = float(4.0 * math.sqrt(float(np.sum(a * a)) / 2.0))
+        mu = self._c[3]
+        self.direction_deg = float(np.degrees(mu[0])) if len(mu) else 0.0
+        self.n_components = len(a)
+        self.seed = None  # type: ignore[assignment]
+        self.spectrum = "given"
+        self._extra = {}
+        return self
+
+    @classmethod
+    def calm(cls) -> "Sea":
+        """Calm water (no components)."""
+        return cls(0.0)
+
+    def components(self) -> Dict[str, np.ndarray]:
+        """``{"omega", "amplitude", "phase", "direction"}`` as float64 arrays (copies)."""
+        keys = ("omega", "amplitude", "phase", "direction")
+        return {k: v.copy() for k, v in zip(keys, self._c)}
+
+    def elevation(self, t: Any, north: float = 0.0, east: float = 0.0) -> np.ndarray:
+        """Wave elevation ζ = Σ a_j cos θ_j (m) at the times ``t`` (s) and a fixed point."""
+        scalar = np.ndim(t) == 0
+        out = _core.sea_elevation(self._c, np.atleast_1d(np.asarray(t, dtype=float)), float(north), float(east))
+        return out[0] if scalar else out
+
+    def spectrum_density(self, omega: Any) -> np.ndarray:
+        """The target spectrum S(ω) (m²·s) of this sea, for plots (ITTC or JONSWAP)."""
+        if self.spectrum == "given":
+            raise ValueError("a sea of given components has no target spectrum")
+        e = self._extra
+        return _core.spectrum_density(self.hs, omega, self.spectrum, e["tp"], e["gamma"], e["scale_to_hs"])
+
+    def _as_core(self):
+        return self._c
+
+    def __len__(self) -> int:
+        return len(self._c[0])
+
+    def __repr__(self) -> str:
+        if self.spectrum == "given":
+            return f"Sea.from_components(n={len(self)}, hs={self.hs:.4g})"
+        return (
+            f"Sea(hs={self.hs!r}, direction_deg={self.direction_deg!r}, n_components={self.n_components!r}, "
+            f"seed={self.seed!r}, spectrum={self.spectrum!r})"
+        )
+
+    def __eq__(self, other: object) -> bool:
+        if not isinstance(other, Sea):
+            return NotImplemented
+        return all(np.array_equal(a, b) for a, b in zip(self._c, other._c))
+
+    __hash__ = None  # type: ignore[assignment]
+
+    def __getstate__(self):
+        return {k: getattr(self, k) for k in self.__slots__}
+
+    def __setstate__(self, state):
+        for k, v in state.items():
+            object.__setattr__(self, k, v)
+
+
+__all__ = ["Sea"]

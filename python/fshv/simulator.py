@@ -1,0 +1,282 @@
+"""The closed loop from Python: :class:`Simulator` runs in Rust (GIL released) and returns a
+:class:`Trajectory` of numpy arrays built in Rust."""
+from __future__ import annotations
+
+import math
+from typing import Any, Dict, Mapping, Optional, Sequence, Union
+
+import numpy as np
+
+from . import _core
+from .params import DEFAULTS, Gains, Servo, Vessel, WaveGeometry
+from .sea import Sea
+
+_SIM = DEFAULTS["simulator"]
+METRIC_NAMES = tuple(DEFAULTS["metric_names"])
+
+_SLOW_1D = ("t", "roll", "yaw", "roll_rate", "yaw_rate", "north", "east", "k1", "yaw_ref")
+_SLOW_2D = ("delta", "delta_rate", "delta_cmd", "u_c", "f2_hat", "wave_moment")
+
+
+class FastLog:
+    """Every fast substep (t_k + j T_f): ``t`` (s), and ``delta`` (rad), ``delta_rate``
+    (rad/s), ``u_c`` of shape (N, 2), columns rudder/aileron."""
+
+    __slots__ = ("t", "delta", "delta_rate", "u_c")
+
+    def __init__(self, d: Mapping[str, np.ndarray]) -> None:
+        for k in self.__slots__:
+            setattr(self, k, d[k])
+
+    def __len__(self) -> int:
+        return len(self.t)
+
+    def __repr__(self) -> str:
+        return f"FastLog(n={len(self)})"
+
+
+class Trajectory:
+    """One run, one sample per slow tick k = 0..n (MODEL.md §9's logging rule).
+
+    Shape (n+1,): ``t`` (s), ``roll``, ``yaw``, ``yaw_ref`` (rad), ``roll_rate``,
+    ``yaw_rate`` (rad/s), ``north``, ``east`` (m), ``k1``. Shape (n+1, 2), columns
+    rudder/aileron: ``delta``, ``delta_cmd`` (rad), ``delta_rate`` (rad/s), ``u_c``,
+    ``f2_hat`` (rad/s²); ``wave_moment`` columns roll/yaw (N·m). ``fast`` is the
+    fast-rate :class:`FastLog` when asked for. A run whose state went non-finite or rolled
+    past 90° stops there: ``diverged`` is True, ``diverged_at`` its time (s), and the
+    arrays hold the finite samples before it.
+    """
+
+    def __init__(self, d: Dict[str, Any], course_deg: float, controller: str) -> None:
+        for k in _SLOW_1D + _SLOW_2D:
+            setattr(self, k, d[k])
+        self.fast: Optional[FastLog] = FastLog(d["fast"]) if d["fast"] is not None else None
+        self.diverged_at: Optional[float] = d["diverged_at"]
+        self.diverged_reason: Optional[str] = d["diverged_reason"]
+        self.course_deg = float(course_deg)
+        self.controller = controller
+        self._metrics: Dict[str, float] = dict(d["metrics"])
+
+    t: np.ndarray
+    roll: np.ndarray
+    yaw: np.ndarray
+    roll_rate: np.ndarray
+    yaw_rate: np.ndarray
+    north: np.ndarray
+    east: np.ndarray
+    k1: np.ndarray
+    yaw_ref: np.ndarray
+    delta: np.ndarray
+    delta_rate: np.ndarray
+    delta_cmd: np.ndarray
+    u_c: np.ndarray
+    f2_hat: np.ndarray
+    wave_moment: np.ndarray
+
+    @property
+    def diverged(self) -> bool:
+        """True when the run stopped early (non-finite, capsized or singular)."""
+        return self.diverged_at is not None
+
+    def metrics(self) -> Dict[str, float]:
+        """Run metrics, computed in Rust over every slow tick (also when the log is decimated):
+        ``rms_heading_error_deg``/``max_heading_error_deg`` (ψ_d − ψ, wrapped),
+        ``rms_roll_deg``/``max_roll_deg``, ``max_delta_r_deg``/``max_delta_a_deg``,
+        ``rms_u_c_r``/``rms_u_c_a``, ``settling_time_s`` (to within 1° of the command; NaN if
+        not settled), ``final_heading_error_deg`` and ``steady_rms_heading_error_deg``
+        (ψ_c − ψ, last quarter), ``duration_s``; plus ``diverged`` (0/1)."""
+        m = dict(self._metrics)
+        m["diverged"] = float(self.diverged)
+        return m
+
+    def __len__(self) -> int:
+        return len(self.t)
+
+    def to_dict(self) -> Dict[str, np.ndarray]:
+        """All slow-rate arrays by name."""
+        return {k: getattr(self, k) for k in _SLOW_1D + _SLOW_2D}
+
+    def plot(self, path: Optional[str] = None, **kwargs: Any):
+        """Overview figure (heading, roll, deflections, u_c); saved to ``path`` if given."""
+        from .plotting import plot_trajectory
+
+        return plot_trajectory(self, path=path, **kwargs)
+
+    def __repr__(self) -> str:
+        end = f"{self.t[-1]:.2f}" if len(self.t) else "-"
+        state = f", diverged_at={self.diverged_at:.2f}" if self.diverged else ""
+        return f"Trajectory(controller={self.controller!r}, course_deg={self.course_deg:g}, n={len(self)}, t_end={end}{state})"
+
+
+class Simulator:
+    """The closed loop of MODEL.md: plant, controllers and the multi-rate scheme.
+
+    ``controller`` is ``"rise_dob"`` (the paper's RISE + DOB) or ``"state_feedback"`` (its
+    baseline, MODEL.md §6). The controllers use ``vessel``/``servo``; the simulated plant
+    uses ``plant_vessel``/``plant_servo`` (default: the same), which is how model
+    uncertainty is simulated. ``slow_dt`` = T_s (s), ``fast_substeps`` = m (even ≥ 2,
+    T_f = T_s/m). ``reference_wn`` (rad/s) and ``reference_zeta`` shape the course
+    reference (MODEL.md §7). Optional ``delta_max``/``u_max`` (per surface) clamp the
+    commanded deflection (with anti-windup) and the servo command; MODEL.md has none.
+
+    A Simulator is immutable, picklable and thread-safe; runs release the GIL.
+    """
+
+    def __init__(
+        self,
+        vessel: Optional[Vessel] = None,
+        servo: Optional[Servo] = None,
+        gains: Optional[Gains] = None,
+        controller: str = _SIM["controller"],
+        slow_dt: float = _SIM["slow_dt"],
+        fast_substeps: int = _SIM["fast_substeps"],
+        plant_vessel: Optional[Vessel] = None,
+        plant_servo: Optional[Servo] = None,
+        wave_geometry: Optional[WaveGeometry] = None,
+        reference_wn: float = _SIM["reference_wn"],
+        reference_zeta: float = _SIM["reference_zeta"],
+        *,
+        delta_max: Union[None, float, Sequence[float]] = None,
+        u_max: Union[None, float, Sequence[float]] = None,
+    ) -> None:
+        self.vessel = vessel if isinstance(vessel, Vessel) else Vessel(**(vessel or {}))
+        self.servo = servo if isinstance(servo, Servo) else Servo(**(servo or {}))
+        self.gains = gains if isinstance(gains, Gains) else Gains(**(gains or {}))
+        self.plant_vessel = plant_vessel if plant_vessel is None or isinstance(plant_vessel, Vessel) else Vessel(**plant_vessel)
+        self.plant_servo = plant_servo if plant_servo is None or isinstance(plant_servo, Servo) else Servo(**plant_servo)
+        self.wave_geometry = (
+            wave_geometry if isinstance(wave_geometry, WaveGeometry) else WaveGeometry(**(wave_geometry or {}))
+        )
+        for name, obj, cls in (
+            ("vessel", self.vessel, Vessel),
+            ("servo", self.servo, Servo),
+            ("gains", self.gains, Gains),
+            ("wave_geometry", self.wave_geometry, WaveGeometry),
+        ):
+            if not isinstance(obj, cls):
+                raise TypeError(f"{name} must be a {cls.__name__}, got {type(obj).__name__}")
+        self.controller = controller
+        self.slow_dt = slow_dt
+        self.fast_substeps = fast_substeps
+        self.reference_wn = reference_wn
+        self.reference_zeta = reference_zeta
+        self.delta_max = delta_max
+        self.u_max = u_max
+        self._core = _core.Simulator(self.config())
+
+    def config(self) -> Dict[str, Any]:
+        """The plain-dict configuration the Rust core takes (picklable)."""
+        return {
+            "vessel": self.vessel.to_dict(),
+            "servo": self.servo.to_dict(),
+            "gains": self.gains.to_dict(),
+            "controller": self.controller,
+            "slow_dt": self.slow_dt,
+            "fast_substeps": self.fast_substeps,
+            "plant_vessel": None if self.plant_vessel is None else self.plant_vessel.to_dict(),
+            "plant_servo": None if self.plant_servo is None else self.plant_servo.to_dict(),
+            "wave_geometry": self.wave_geometry.to_dict(),
+            "reference_wn": self.reference_wn,
+            "reference_zeta": self.reference_zeta,
+            "delta_max": self.delta_max,
+            "u_max": self.u_max,
+        }
+
+    @property
+    def fast_dt(self) -> float:
+        """T_f = T_s / m, s."""
+        return self.slow_dt / self.fast_substeps
+
+    def replace(self, **changes: Any) -> "Simulator":
+        """A new Simulator with some arguments changed."""
+        kw = {
+            "vessel": self.vessel,
+            "servo": self.servo,
+            "gains": self.gains,
+            "controller": self.controller,
+            "slow_dt": self.slow_dt,
+            "fast_substeps": self.fast_substeps,
+            "plant_vessel": self.plant_vessel,
+            "plant_servo": self.plant_servo,
+            "wave_geometry": self.wave_geometry,
+            "reference_wn": self.reference_wn,
+            "reference_zeta": self.reference_zeta,
+            "delta_max": self.delta_max,
+            "u_max": self.u_max,
+        }
+        unknown = set(changes) - set(kw)
+        if unknown:
+            raise TypeError(f"unknown Simulator argument(s): {', '.join(sorted(unknown))}")
+        kw.update(changes)
+        return Simulator(**kw)
+
+    def run(
+        self,
+        course_deg: float,
+        duration: float,
+        sea: Optional[Sea] = None,
+        servo_disturbance: Union[Sequence[float], Mapping[str, Any], None] = (0.0, 0.0),
+        initial: Optional[Mapping[str, float]] = None,
+        *,
+        fast_log: bool = False,
+        decimate: int = 1,
+    ) -> Trajectory:
+        """Simulate a course change to ``course_deg`` (deg, not wrapped: 350 turns 350°
+        to starboard) for ``duration`` s, in ``sea`` (None: calm water).
+
+        ``servo_disturbance``: the d2 bias per surface (rad/s²), or a dict with ``bias``,
+        ``amplitude`` (rad/s²) and ``frequency`` (rad/s): d2 = bias + amplitude·sin(ω t).
+        ``initial``: any of ``roll``, ``yaw`` (rad), ``roll_rate``, ``yaw_rate`` (rad/s).
+        ``fast_log`` also keeps every fast substep; ``decimate`` keeps every k-th slow
+        sample (metrics still use all).
+        """
+        if sea is not None and not isinstance(sea, Sea):
+            raise TypeError(f"sea must be a fshv.Sea or None, got {type(sea).__name__}")
+        if isinstance(course_deg, bool) or not isinstance(course_deg, (int, float, np.integer, np.floating)):
+            raise TypeError(f"course_deg must be a real number, got {course_deg!r}")
+        if not isinstance(fast_log, (bool, np.bool_)):
+            raise TypeError(f"fast_log must be a bool, got {fast_log!r}")
+        if initial is not None and not isinstance(initial, Mapping):
+            raise TypeError(f"initial must be a dict, got {type(initial).__name__}")
+        if isinstance(decimate, (int, np.integer)) and not isinstance(decimate, bool) and decimate < 1:
+            raise ValueError(f"invalid decimate = {decimate}: must be an integer >= 1")
+        course = math.radians(float(course_deg))
+        d = self._core.run(
+            course,
+            duration,
+            None if sea is None else sea._as_core(),
+            servo_disturbance,
+            None if initial is None else dict(initial),
+            decimate,
+            bool(fast_log),
+        )
+        return Trajectory(d, float(course_deg), self.controller)
+
+    def __repr__(self) -> str:
+        extra = []
+        if self.plant_vessel is not None and self.plant_vessel != self.vessel:
+            extra.append("plant_vessel=…")
+        if self.plant_servo is not None and self.plant_servo != self.servo:
+            extra.append("plant_servo=…")
+        more = (", " + ", ".join(extra)) if extra else ""
+        return (
+            f"Simulator(controller={self.controller!r}, slow_dt={self.slow_dt!r}, "
+            f"fast_substeps={self.fast_substeps!r}{more})"
+        )
+
+    def __eq__(self, other: object) -> bool:
+        if not isinstance(other, Simulator):
+            return NotImplemented
+        return self.config() == other.config()
+
+    __hash__ = None  # type: ignore[assignment]
+
+    def __getstate__(self) -> Dict[str, Any]:
+        return {k: v for k, v in self.__dict__.items() if k != "_core"}
+
+    def __setstate__(self, state: Dict[str, Any]) -> None:
+        self.__dict__.update(state)
+        self._core = _core.Simulator(self.config())
+
+
+__all__ = ["Simulator", "Trajectory", "FastLog", "METRIC_NAMES"]
