@@ -108,6 +108,22 @@ class Trajectory:
         return f"Trajectory(controller={self.controller!r}, course_deg={self.course_deg:g}, n={len(self)}, t_end={end}{state})"
 
 
+def _coerce(obj: Any, cls: type, name: str, default: bool = False) -> Any:
+    """A parameter object from an instance, a dict of its fields, or None (defaults, or
+    None for the plant: the controllers' model)."""
+    if obj is None:
+        return cls() if default else None
+    if isinstance(obj, cls):
+        return obj
+    if isinstance(obj, Mapping):
+        try:
+            return cls(**obj)
+        except (ValueError, TypeError) as e:
+            prefix = getattr(cls, "_prefix", "")
+            raise type(e)(str(e).replace(f"{prefix}.", f"{name}.", 1)) from None
+    raise TypeError(f"{name} must be a fshv.{cls.__name__} (or a dict of its fields), got {type(obj).__name__}")
+
+
 class Simulator:
     """The closed loop of MODEL.md: plant, controllers and the multi-rate scheme.
 
@@ -139,22 +155,12 @@ class Simulator:
         delta_max: Union[None, float, Sequence[float]] = None,
         u_max: Union[None, float, Sequence[float]] = None,
     ) -> None:
-        self.vessel = vessel if isinstance(vessel, Vessel) else Vessel(**(vessel or {}))
-        self.servo = servo if isinstance(servo, Servo) else Servo(**(servo or {}))
-        self.gains = gains if isinstance(gains, Gains) else Gains(**(gains or {}))
-        self.plant_vessel = plant_vessel if plant_vessel is None or isinstance(plant_vessel, Vessel) else Vessel(**plant_vessel)
-        self.plant_servo = plant_servo if plant_servo is None or isinstance(plant_servo, Servo) else Servo(**plant_servo)
-        self.wave_geometry = (
-            wave_geometry if isinstance(wave_geometry, WaveGeometry) else WaveGeometry(**(wave_geometry or {}))
-        )
-        for name, obj, cls in (
-            ("vessel", self.vessel, Vessel),
-            ("servo", self.servo, Servo),
-            ("gains", self.gains, Gains),
-            ("wave_geometry", self.wave_geometry, WaveGeometry),
-        ):
-            if not isinstance(obj, cls):
-                raise TypeError(f"{name} must be a {cls.__name__}, got {type(obj).__name__}")
+        self.vessel = _coerce(vessel, Vessel, "vessel", default=True)
+        self.servo = _coerce(servo, Servo, "servo", default=True)
+        self.gains = _coerce(gains, Gains, "gains", default=True)
+        self.plant_vessel = _coerce(plant_vessel, Vessel, "plant_vessel")
+        self.plant_servo = _coerce(plant_servo, Servo, "plant_servo")
+        self.wave_geometry = _coerce(wave_geometry, WaveGeometry, "wave_geometry", default=True)
         self.controller = controller
         self.slow_dt = slow_dt
         self.fast_substeps = fast_substeps
