@@ -90,10 +90,7 @@ def test_paper_gains_diverge_and_are_reported():
 
 
 def perturbed():
-    v, s = fshv.Vessel(), fshv.Servo()
-    pv = v.replace(k_p=1.2 * v.k_p, n_r=0.8 * v.n_r, n_delta_r=0.85 * v.n_delta_r, k_delta_a=0.85 * v.k_delta_a, iz=1.1 * v.iz)
-    ps = s.replace(a2=(1.1 * s.a2[0], 0.9 * s.a2[1]))
-    return pv, ps
+    return fshv.scenarios.perturbed_plant()
 
 
 @pytest.mark.parametrize("course", [-30.0, 60.0])

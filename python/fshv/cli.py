@@ -7,7 +7,7 @@ import sys
 import time
 from typing import Dict, List, Optional, Sequence
 
-from .params import Servo, Vessel
+from .scenarios import SERVO_DISTURBANCE, perturbed_plant
 from .sea import Sea
 from .simulator import Simulator
 
@@ -23,26 +23,10 @@ def _table(rows: Dict[str, Dict[str, float]], keys: Sequence[str]) -> str:
     return "\n".join(lines)
 
 
-def perturbed_plant(scale: float = 1.0):
-    """The demo's 'true' plant: the paper's model uncertainties as ±10–20 % changes of
-    hydrodynamic derivatives and servo speed (scale 1), the controllers keeping Table 1."""
-    v = Vessel()
-    pv = v.replace(
-        k_p=v.k_p * (1 + 0.2 * scale),
-        n_r=v.n_r * (1 - 0.2 * scale),
-        n_delta_r=v.n_delta_r * (1 - 0.15 * scale),
-        k_delta_a=v.k_delta_a * (1 - 0.15 * scale),
-        iz=v.iz * (1 + 0.1 * scale),
-    )
-    s = Servo()
-    ps = s.replace(a2=(s.a2[0] * (1 + 0.1 * scale), s.a2[1] * (1 - 0.1 * scale)))
-    return pv, ps
-
-
 def demo(out: str = "fshv_demo.png", course: float = 60.0, duration: float = 60.0, hs: float = 1.5, seed: int = 1) -> int:
     sea = Sea(hs, direction_deg=30.0, n_components=50, seed=seed)
     pv, ps = perturbed_plant()
-    dist = (10.0, -5.0)
+    dist = SERVO_DISTURBANCE
     trajs = {}
     t0 = time.perf_counter()
     for ctl in ("rise_dob", "state_feedback"):
