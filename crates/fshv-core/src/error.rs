@@ -30,17 +30,31 @@ pub enum Error {
     },
 }
 
+/// A value as a person reads it: plain for ordinary magnitudes, exponent form otherwise.
+struct Num(f64);
+
+impl fmt::Display for Num {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        let a = self.0.abs();
+        if a != 0.0 && a.is_finite() && !(1e-4..1e9).contains(&a) {
+            write!(f, "{:e}", self.0)
+        } else {
+            write!(f, "{}", self.0)
+        }
+    }
+}
+
 impl fmt::Display for Error {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match *self {
             Error::Invalid { field, value, expected } => {
-                write!(f, "invalid {field} = {value}: must be {expected}")
+                write!(f, "invalid {field} = {}: must be {expected}", Num(value))
             }
             Error::Singular { what, det } => {
                 write!(f, "{what} is singular (determinant {det:e}): it must be invertible")
             }
             Error::NonFinite { field, value } => {
-                write!(f, "non-finite measurement {field} = {value}")
+                write!(f, "non-finite measurement {field} = {}", Num(value))
             }
         }
     }

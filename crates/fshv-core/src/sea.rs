@@ -31,6 +31,10 @@ pub const DEFAULT_DIRECTION_DEG: f64 = 45.0;
 /// Default number of components (the Python `Sea`).
 pub const DEFAULT_N_COMPONENTS: usize = 50;
 
+/// Highest component frequency accepted, rad/s (keeps k = ω²/g and θ finite; far beyond
+/// any gravity wave).
+pub const MAX_OMEGA: f64 = 1e6;
+
 /// Largest number of components a sea may have (keeps memory and run time bounded).
 pub const MAX_COMPONENTS: usize = 100_000;
 
@@ -190,7 +194,7 @@ impl Components {
         }
         check("components (count)", n as f64, n <= MAX_COMPONENTS, "at most 100000")?;
         for j in 0..n {
-            check("components.omega", omega[j], omega[j] > 0.0, "finite and > 0 (rad/s)")?;
+            check("components.omega", omega[j], omega[j] > 0.0 && omega[j] <= MAX_OMEGA, "finite, > 0 and <= 1e6 (rad/s)")?;
             check("components.amplitude", amplitude[j], amplitude[j] >= 0.0, "finite and >= 0 (m)")?;
             check("components.phase", phase[j], true, "finite (rad)")?;
             check("components.direction", direction[j], true, "finite (rad)")?;
@@ -233,6 +237,13 @@ impl Components {
             }
             Spectrum::Jonswap { .. } => numeric_medians(&spectrum, hs, n),
         };
+        if omega.iter().any(|w| !(w.is_finite() && *w <= MAX_OMEGA)) {
+            return Err(Error::Invalid {
+                field: "hs",
+                value: hs,
+                expected: "0 (calm water) or large enough that every component is below 1e6 rad/s",
+            });
+        }
         let a = (2.0 * m0 / n as f64).sqrt();
         let mut rng = ChaCha8Rng::seed_from_u64(seed);
         let phase = (0..n).map(|_| rng.random::<f64>() * 2.0 * core::f64::consts::PI).collect();
@@ -430,5 +441,7 @@ mod tests {
         assert!(Components::equal_energy(Spectrum::Ittc, -1.0, 5, 0.0, 0, true).is_err());
         assert!(Components::equal_energy(Spectrum::Ittc, 1.0, 0, 0.0, 0, true).is_err());
         assert!(Components::equal_energy(Spectrum::Ittc, 0.0, 5, 0.0, 0, true).unwrap().is_empty());
+        assert!(Components::equal_energy(Spectrum::Ittc, 5e-324, 5, 0.0, 0, true).is_err());
+        assert!(Components::new(vec![1e7], vec![0.1], vec![0.0], vec![0.0]).is_err());
     }
 }

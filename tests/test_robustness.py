@@ -1,0 +1,224 @@
+"""Adversarial input: only ValueError or TypeError may come out of the public API, never a
+panic (pyo3's PanicException), a crash, or garbage. Numerical failure during a run is the
+documented ``diverged`` outcome."""
+import math
+import threading
+
+import numpy as np
+import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+
+import fshv
+
+ALLOWED = (ValueError, TypeError)
+
+nasty_floats = st.one_of(
+    st.floats(allow_nan=True, allow_infinity=True),
+    st.sampled_from([0.0, -0.0, -1.0, 1e308, -1e308, 5e-324, float("nan"), float("inf"), -float("inf")]),
+)
+nasty = st.one_of(
+    nasty_floats,
+    st.integers(min_value=-(2**70), max_value=2**70),
+    st.booleans(),
+    st.none(),
+    st.text(max_size=5),
+    st.lists(nasty_floats, max_size=3),
+    st.tuples(nasty_floats, nasty_floats),
+    st.dictionaries(st.text(max_size=4), nasty_floats, max_size=2),
+)
+FAST = settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+
+
+def only_allowed(fn, *args, **kwargs):
+    try:
+        return fn(*args, **kwargs)
+    except ALLOWED:
+        return None
+
+
+@FAST
+@given(field=st.sampled_from(list(fshv.Vessel.__dataclass_fields__.keys())), value=nasty)
+def test_vessel_fields(field, value):
+    v = only_allowed(fshv.Vessel, **{field: value})
+    if v is not None:
+        assert all(math.isfinite(x) for x in v.to_dict().values())
+
+
+@FAST
+@given(field=st.sampled_from(list(fshv.Gains.__dataclass_fields__.keys())), value=nasty)
+def test_gains_fields(field, value):
+    only_allowed(fshv.Gains, **{field: value})
+
+
+@FAST
+@given(a2=nasty, b2=nasty)
+def test_servo_fields(a2, b2):
+    only_allowed(fshv.Servo, a2=a2, b2=b2)
+
+
+@FAST
+@given(field=st.sampled_from(list(fshv.WaveGeometry.__dataclass_fields__.keys())), value=nasty)
+def test_geometry_fields(field, value):
+    only_allowed(fshv.WaveGeometry, **{field: value})
+
+
+@FAST
+@given(hs=nasty, direction=nasty, n=st.one_of(nasty, st.integers(-5, 200)), seed=st.one_of(nasty, st.integers(0, 2**64 - 1)), spectrum=st.sampled_from(["ittc", "jonswap", "x", ""]))
+def test_sea_constructor(hs, direction, n, seed, spectrum):
+    sea = only_allowed(fshv.Sea, hs, direction_deg=direction, n_components=n, seed=seed, spectrum=spectrum)
+    if sea is not None:
+        c = sea.components()
+        assert all(np.all(np.isfinite(a)) for a in c.values())
+        assert abs(4 * math.sqrt(np.sum(c["amplitude"] ** 2) / 2) - sea.hs) <= 1e-9 * max(sea.hs, 1)
+
+
+arrays = st.one_of(
+    st.lists(nasty_floats, max_size=4),
+    st.builds(lambda n: np.ones((n, 2)), st.integers(0, 3)),
+    st.builds(lambda n: np.arange(2 * n, dtype=float)[::2], st.integers(0, 4)),  # non-contiguous
+    st.builds(lambda n: np.ones(n, dtype=np.int32), st.integers(0, 3)),
+    st.just("abc"),
+    st.just(None),
+    st.just([[1.0], [2.0]]),
+)
+
+
+@FAST
+@given(w=arrays, a=arrays, p=arrays, d=arrays)
+def test_sea_from_components(w, a, p, d):
+    sea = only_allowed(fshv.Sea.from_components, w, a, p, d)
+    if sea is not None:
+        z = only_allowed(sea.elevation, [0.0, 1.0])
+        assert z is None or np.all(np.isfinite(z))
+
+
+@FAST
+@given(t=st.one_of(arrays, nasty), north=nasty, east=nasty)
+def test_sea_elevation(t, north, east):
+    sea = fshv.Sea(1.0, n_components=3)
+    only_allowed(sea.elevation, t, north=north, east=east)
+
+
+sim_kwargs = st.fixed_dictionaries(
+    {},
+    optional={
+        "controller": st.one_of(st.sampled_from(["rise_dob", "state_feedback", "pid"]), nasty),
+        "slow_dt": nasty,
+        "fast_substeps": st.one_of(st.integers(-3, 41), nasty),
+        "reference_wn": nasty,
+        "reference_zeta": nasty,
+        "plant_vessel": st.one_of(st.none(), st.dictionaries(st.sampled_from(["u0", "gm_t", "iz", "bogus"]), nasty, max_size=2)),
+        "plant_servo": st.one_of(st.none(), st.fixed_dictionaries({"a2": nasty})),
+        "gains": st.one_of(st.none(), st.fixed_dictionaries({"beta": nasty})),
+        "vessel": nasty,
+    },
+)
+
+
+@FAST
+@given(kw=sim_kwargs)
+def test_simulator_constructor(kw):
+    only_allowed(fshv.Simulator, **kw)
+
+
+run_kwargs = st.fixed_dictionaries(
+    {"course_deg": nasty, "duration": st.one_of(nasty, st.floats(0.0, 0.3))},
+    optional={
+        "servo_disturbance": st.one_of(nasty, st.fixed_dictionaries({}, optional={"bias": nasty, "amplitude": nasty, "frequency": nasty, "oops": nasty})),
+        "initial": st.one_of(nasty, st.dictionaries(st.sampled_from(["roll", "yaw", "roll_rate", "yaw_rate", "pitch"]), nasty, max_size=3)),
+        "decimate": st.one_of(nasty, st.integers(-2, 5)),
+        "fast_log": st.one_of(st.booleans(), nasty),
+        "sea": st.one_of(st.none(), st.just("rough"), st.just(fshv.Sea(2.0, n_components=5))),
+    },
+)
+
+
+@FAST
+@given(kw=run_kwargs)
+def test_run(kw):
+    sim = fshv.Simulator()
+    tr = only_allowed(sim.run, **kw)
+    if tr is not None:
+        for name, arr in tr.to_dict().items():
+            assert np.all(np.isfinite(arr)), name
+        assert tr.diverged or len(tr) >= 1
+
+
+@FAST
+@given(gains=st.fixed_dictionaries({"alpha1": st.floats(0.01, 1e4), "alpha2": st.floats(0.01, 1e4), "beta": st.floats(0, 1e4), "k1_0": st.floats(0, 1e3)}),
+       course=st.floats(-720, 720), hs=st.one_of(st.just(0.0), st.floats(0.01, 8)))
+def test_wild_but_valid_gains_end_in_a_finite_log(gains, course, hs):
+    """Any valid configuration runs to the end or diverges cleanly: finite samples only."""
+    g = fshv.Gains(**gains, k1_max=max(gains["k1_0"], 100.0))
+    tr = fshv.Simulator(gains=g).run(course, 3.0, sea=fshv.Sea(hs, n_components=5))
+    for name, arr in tr.to_dict().items():
+        assert np.all(np.isfinite(arr)), name
+    assert np.all(np.abs(tr.roll) <= np.pi / 2)
+    if tr.diverged:
+        assert tr.diverged_at <= 3.0 + 1e-9 and len(tr) <= round(tr.diverged_at / 0.01)
+
+
+def test_tiny_values_are_named_readably():
+    with pytest.raises(ValueError, match="hs = 5e-324"):
+        fshv.Sea(5e-324)
+    with pytest.raises(ValueError, match="omega = 10000000"):
+        fshv.Sea.from_components([1e7], [0.1], [0.0], [0.0])
+
+
+def test_memory_limits_give_a_clear_error_suggesting_decimation():
+    with pytest.raises(ValueError, match="decimate"):
+        fshv.Simulator().run(10, 86400.0)  # 8.6 million samples
+    with pytest.raises(ValueError, match="duration"):
+        fshv.Simulator().run(10, 1e7, decimate=10**6)  # 1e9 ticks
+    with pytest.raises(ValueError, match="fast_log"):
+        fshv.Simulator().run(10, 10000.0, fast_log=True)
+
+
+def test_one_hour_decimated_run_stays_small():
+    sea = fshv.Sea(1.5, n_components=50, seed=5)
+    tr = fshv.Simulator().run(60, 3600.0, sea=sea, decimate=100)
+    assert len(tr) == 3601 and not tr.diverged
+    assert sum(a.nbytes for a in tr.to_dict().values()) < 1_000_000
+    assert tr.metrics()["duration_s"] == pytest.approx(3600.0)
+
+
+def test_threads_share_one_simulator_and_match_sequential_runs():
+    sim = fshv.Simulator()
+    seas = [fshv.Sea(1.5, n_components=20, seed=s) for s in range(6)]
+    expected = [sim.run(60, 20, sea=s).yaw for s in seas]
+    got = [None] * len(seas)
+
+    def work(i):
+        got[i] = sim.run(60, 20, sea=seas[i]).yaw
+
+    threads = [threading.Thread(target=work, args=(i,)) for i in range(len(seas))]
+    for t in threads:
+        t.start()
+    for t in threads:
+        t.join()
+    for a, b in zip(expected, got):
+        np.testing.assert_array_equal(a, b)
+
+
+def test_the_gil_is_released_during_a_run():
+    """While a long run works in Rust, this thread keeps running Python code: with the GIL
+    held it could not run at all until the run ends."""
+    sim = fshv.Simulator()
+    sea = fshv.Sea(1.5, n_components=50, seed=1)
+    done = threading.Event()
+    box = {}
+
+    def work():
+        box["tr"] = sim.run(60, 600.0, sea=sea, decimate=10)
+        done.set()
+
+    th = threading.Thread(target=work)
+    ticks = 0
+    th.start()
+    while not done.is_set():
+        ticks += 1
+        sum(range(100))
+    th.join()
+    assert len(box["tr"]) == 6001
+    assert ticks > 1000, f"the main thread ran only {ticks} iterations during the run"
