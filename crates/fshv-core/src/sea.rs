@@ -35,6 +35,11 @@ pub const DEFAULT_N_COMPONENTS: usize = 50;
 /// any gravity wave).
 pub const MAX_OMEGA: f64 = 1e6;
 
+/// Largest significant wave height accepted, m.
+pub const MAX_HS: f64 = 100.0;
+/// Largest component amplitude accepted, m.
+pub const MAX_AMPLITUDE: f64 = 1000.0;
+
 /// Largest number of components a sea may have (keeps memory and run time bounded).
 pub const MAX_COMPONENTS: usize = 100_000;
 
@@ -195,7 +200,7 @@ impl Components {
         check("components (count)", n as f64, n <= MAX_COMPONENTS, "at most 100000")?;
         for j in 0..n {
             check("components.omega", omega[j], omega[j] > 0.0 && omega[j] <= MAX_OMEGA, "finite, > 0 and <= 1e6 (rad/s)")?;
-            check("components.amplitude", amplitude[j], amplitude[j] >= 0.0, "finite and >= 0 (m)")?;
+            check("components.amplitude", amplitude[j], (0.0..=MAX_AMPLITUDE).contains(&amplitude[j]), "finite, >= 0 and <= 1000 (m)")?;
             check("components.phase", phase[j], true, "finite (rad)")?;
             check("components.direction", direction[j], true, "finite (rad)")?;
         }
@@ -213,7 +218,7 @@ impl Components {
         seed: u64,
         scale_to_hs: bool,
     ) -> Result<Self> {
-        check("hs", hs, hs >= 0.0, "finite and >= 0 (m)")?;
+        check("hs", hs, (0.0..=MAX_HS).contains(&hs), "finite, >= 0 and <= 100 (m)")?;
         check("n_components", n as f64, n >= 1 && n <= MAX_COMPONENTS, "between 1 and 100000")?;
         check("direction", direction, true, "finite")?;
         if let Spectrum::Jonswap { tp, gamma } = spectrum {

@@ -285,6 +285,9 @@ fn defaults(py: Python<'_>) -> PyResult<Bound<'_, PyDict>> {
     d.set_item("sea", sea)?;
     let lim = PyDict::new(py);
     lim.set_item("max_components", fshv_core::sea::MAX_COMPONENTS)?;
+    lim.set_item("max_hs", fshv_core::sea::MAX_HS)?;
+    lim.set_item("max_amplitude", fshv_core::sea::MAX_AMPLITUDE)?;
+    lim.set_item("max_omega", fshv_core::sea::MAX_OMEGA)?;
     lim.set_item("max_ticks", fshv_core::sim::MAX_TICKS)?;
     lim.set_item("max_logged", fshv_core::sim::MAX_LOGGED)?;
     lim.set_item("max_fast_logged", fshv_core::sim::MAX_FAST_LOGGED)?;
@@ -390,8 +393,8 @@ fn spectrum_density<'py>(
     scale_to_hs: bool,
 ) -> PyResult<Bound<'py, PyArray1<f64>>> {
     let hs = float_of(hs, "hs")?;
-    if !(hs.is_finite() && hs >= 0.0) {
-        return Err(PyValueError::new_err(format!("invalid hs = {hs}: must be finite and >= 0 (m)")));
+    if !(hs.is_finite() && (0.0..=fshv_core::sea::MAX_HS).contains(&hs)) {
+        return Err(PyValueError::new_err(format!("invalid hs = {hs}: must be finite, >= 0 and <= 100 (m)")));
     }
     let sp = spectrum_of(spectrum, tp, gamma, hs)?;
     let w = vec_of(omega, "omega")?;
