@@ -222,3 +222,36 @@ def test_the_gil_is_released_during_a_run():
     th.join()
     assert len(box["tr"]) == 6001
     assert ticks > 1000, f"the main thread ran only {ticks} iterations during the run"
+
+
+INTERRUPT_SCRIPT = r"""
+import sys, time, fshv
+sim = fshv.Simulator()
+sea = fshv.Sea(1.5, n_components=200, seed=1)
+print("ready", flush=True)
+t0 = time.perf_counter()
+try:
+    sim.run(60, 36000.0, sea=sea, decimate=1000)
+except KeyboardInterrupt:
+    print(f"interrupted {time.perf_counter() - t0:.3f}", flush=True)
+    sys.exit(3)
+print("finished", flush=True)
+"""
+
+
+def test_ctrl_c_stops_a_long_run_promptly():
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    p = subprocess.Popen([sys.executable, "-c", INTERRUPT_SCRIPT], stdout=subprocess.PIPE, text=True)
+    assert p.stdout.readline().strip() == "ready"
+    time.sleep(0.5)
+    sent = time.perf_counter()
+    p.send_signal(signal.SIGINT)
+    out, _ = p.communicate(timeout=30)
+    waited = time.perf_counter() - sent
+    assert p.returncode == 3, out
+    assert out.startswith("interrupted"), out
+    assert waited < 1.0, f"took {waited:.2f} s to stop"

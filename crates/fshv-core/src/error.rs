@@ -21,6 +21,8 @@ pub enum Error {
         /// Its determinant.
         det: f64,
     },
+    /// The caller asked a long computation to stop (e.g. Ctrl-C).
+    Cancelled,
     /// A measurement handed to a controller's `step` is NaN or infinite.
     NonFinite {
         /// Which input.
@@ -53,6 +55,7 @@ impl fmt::Display for Error {
             Error::Singular { what, det } => {
                 write!(f, "{what} is singular (determinant {det:e}): it must be invertible")
             }
+            Error::Cancelled => write!(f, "cancelled"),
             Error::NonFinite { field, value } => {
                 write!(f, "non-finite measurement {field} = {}", Num(value))
             }

@@ -23,6 +23,9 @@ use crate::sea::{Components, WaveField, WaveGeometry};
 use core::str::FromStr;
 use nalgebra::{SVector, Vector2};
 
+/// How many slow ticks pass between two cancellation checks (tens of ms of work).
+pub const CANCEL_EVERY: usize = 2048;
+
 /// Most slow ticks one run may take (duration / slow_dt).
 pub const MAX_TICKS: usize = 200_000_000;
 /// Most slow-rate samples one log may hold (≈ 200 B each); decimate beyond.
@@ -387,6 +390,12 @@ impl Simulator {
 
     /// Runs the closed loop in the sea `sea` (empty: calm water).
     pub fn run(&self, o: &RunOptions, sea: &Components) -> Result<Log> {
+        self.run_cancellable(o, sea, &mut || false)
+    }
+
+    /// [`Simulator::run`], asking `cancel()` every [`CANCEL_EVERY`] ticks whether to give
+    /// up (e.g. on Ctrl-C); a cancelled run returns [`Error::Cancelled`].
+    pub fn run_cancellable(&self, o: &RunOptions, sea: &Components, cancel: &mut dyn FnMut() -> bool) -> Result<Log> {
         let n = self.check_options(o)?;
         let field = WaveField::new(sea, &self.cfg.wave_geometry, &self.plant)?;
         let mut eng = Engine::new(self, &field, o)?;
@@ -403,6 +412,9 @@ impl Simulator {
         }
         let mut acc = MetricsAcc::new(o.course, n as f64 * self.cfg.slow_dt);
         for k in 0..=n {
+            if k % CANCEL_EVERY == CANCEL_EVERY - 1 && cancel() {
+                return Err(Error::Cancelled);
+            }
             let res = eng.tick(k == n, log.fast.as_mut());
             let stop = match res {
                 Ok((s, stop)) => {
@@ -832,6 +844,19 @@ mod tests {
         println!("multi-rate vs monolithic RK4: max heading difference {worst:.3e} rad");
         assert!(worst < 1e-6, "{worst}");
         assert!(worst > 0.0, "the two schemes are different schemes");
+    }
+
+    #[test]
+    fn a_run_can_be_cancelled() {
+        let sim = Simulator::new(SimConfig::default()).unwrap();
+        let o = RunOptions { course: 1.0, duration: 1000.0, ..Default::default() };
+        let mut asked = 0;
+        let r = sim.run_cancellable(&o, &Components::default(), &mut || {
+            asked += 1;
+            asked == 3
+        });
+        assert_eq!(r.unwrap_err(), Error::Cancelled);
+        assert_eq!(asked, 3);
     }
 
     #[test]

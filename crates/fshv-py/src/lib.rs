@@ -542,6 +542,31 @@ fn log_to_dict<'py>(py: Python<'py>, log: Log) -> PyResult<Bound<'py, PyDict>> {
     Ok(d)
 }
 
+/// Runs `work` without the GIL; `work` polls its `cancel` callback now and then, which
+/// takes the GIL briefly to run Python's signal handlers: Ctrl-C (KeyboardInterrupt)
+/// or any exception they raise stops the work and is re-raised here.
+fn detach_interruptible<T: Send>(
+    py: Python<'_>,
+    work: impl FnOnce(&mut dyn FnMut() -> bool) -> fshv_core::error::Result<T> + Send,
+) -> PyResult<T> {
+    let mut pending: Option<PyErr> = None;
+    let out = py.detach(|| {
+        let mut cancel = || match Python::attach(|py| py.check_signals()) {
+            Ok(()) => false,
+            Err(e) => {
+                pending = Some(e);
+                true
+            }
+        };
+        work(&mut cancel)
+    });
+    match (out, pending) {
+        (_, Some(e)) => Err(e),
+        (Ok(v), None) => Ok(v),
+        (Err(e), None) => Err(value_error(e)),
+    }
+}
+
 /// The validated closed loop. Immutable and thread-safe: runs release the GIL.
 #[pyclass(frozen, module = "fshv._core", name = "Simulator")]
 struct PySimulator {
@@ -587,7 +612,7 @@ impl PySimulator {
             fast_log,
         };
         self.sim.check_options(&o).map_err(value_error)?;
-        let log = py.detach(|| self.sim.run(&o, &sea)).map_err(value_error)?;
+        let log = detach_interruptible(py, |cancel| self.sim.run_cancellable(&o, &sea, cancel))?;
         log_to_dict(py, log)
     }
 
