@@ -49,6 +49,7 @@ macro_rules! param_struct {
         }
     };
 }
+#[cfg(feature = "std")] // used by `sea` only
 pub(crate) use param_struct;
 
 param_struct!(
