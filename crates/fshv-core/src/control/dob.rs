@@ -11,7 +11,7 @@
 //! fed the whole applied command u_c [fix] and updated by the exact zero-order-hold
 //! solution of ξ̇ = −l ξ − l(l z2 − a2 z2 + b2 u_c), stable for any T_f: the estimate
 //! error decays as e^{−l t}. [`ServoFeedback`] is the same law with f̂2 ≡ 0 (MODEL.md §6).
-use super::check_limits;
+use super::{check_limits, finite_command};
 use crate::error::{check, finite, Result};
 use crate::model::Servo;
 use crate::real::{to_f64, Real};
@@ -97,10 +97,13 @@ impl<T: Real> ServoFeedback<T> {
         super::clamp2(u, &self.u_max).0
     }
 
-    /// u_c for deflections `z1` (rad) and rates `z2` (rad/s) towards `delta_cmd`.
+    /// u_c for deflections `z1` (rad) and rates `z2` (rad/s) towards `delta_cmd`. Errors
+    /// (state untouched; this law has none): a non-finite input or command.
     pub fn step(&mut self, delta_cmd: &Vector2<T>, z1: &Vector2<T>, z2: &Vector2<T>) -> Result<FastOutput<T>> {
         check_inputs(delta_cmd, z1, z2)?;
-        Ok(FastOutput { u_c: self.law(delta_cmd, z1, z2, &Vector2::zeros()), f2_hat: Vector2::zeros() })
+        let u_c = self.law(delta_cmd, z1, z2, &Vector2::zeros());
+        finite_command("u_c (overflowed)", &u_c)?;
+        Ok(FastOutput { u_c, f2_hat: Vector2::zeros() })
     }
 }
 
@@ -151,6 +154,7 @@ impl<T: Real> Dob<T> {
     }
 
     /// One fast substep: u_c from (δ_cmd, z1, z2), then the observer advances by T_f.
+    /// On an error (non-finite input, command or observer state) ξ is left as it was.
     pub fn step(&mut self, delta_cmd: &Vector2<T>, z1: &Vector2<T>, z2: &Vector2<T>) -> Result<FastOutput<T>> {
         check_inputs(delta_cmd, z1, z2)?;
         let lz2 = self.l.component_mul(z2);
@@ -158,7 +162,10 @@ impl<T: Real> Dob<T> {
         let f2_hat = xi + lz2;
         let u_c = self.fb.law(delta_cmd, z1, z2, &f2_hat);
         let drive = lz2 - self.fb.a2.component_mul(z2) + self.fb.b2.component_mul(&u_c);
-        self.xi = self.decay.component_mul(&xi) - self.one_m_decay.component_mul(&drive);
+        let xi_next = self.decay.component_mul(&xi) - self.one_m_decay.component_mul(&drive);
+        finite_command("u_c (overflowed)", &u_c)?;
+        finite_command("observer state xi (overflowed)", &xi_next)?;
+        self.xi = xi_next;
         self.started = true;
         Ok(FastOutput { u_c, f2_hat })
     }

@@ -6,10 +6,28 @@
 //!   baseline (MODEL.md §6), slow and fast;
 //! - [`ReferenceModel`]: the third-order course reference (MODEL.md §7).
 //!
-//! Each is a plain struct: `new(params) -> Result<Self, Error>`, `step(...)`, `reset()`.
-//! A `step` whose measurements are not finite returns [`Error::NonFinite`](crate::Error)
-//! and leaves the controller's state untouched, so the caller can hold its last command.
-//! [`Gains`] gathers every gain with the project's two presets.
+//! Each is a plain struct, `Copy`, of fixed size (no heap, no allocation anywhere):
+//! `new(params) -> Result<Self, Error>`, `step(&mut self, measurement, ...) -> Result<command, Error>`,
+//! `reset()`. [`Gains`] gathers every gain with the project's two presets.
+//!
+//! # Errors instead of panics
+//! No `step` panics, whatever it is given. It returns `Ok` only with a finite command.
+//! When it cannot give one it returns an error and leaves the controller's state exactly
+//! as it was, so the next good sample continues as if the bad one never came:
+//! - [`Error::NonFinite`](crate::Error::NonFinite): a measurement or reference is NaN or
+//!   infinite, or finite but so extreme that the command (or the next state) overflowed;
+//! - [`Error::Singular`](crate::Error::Singular) (slow loops): B̄(φ) is not invertible,
+//!   the vessel rolled to its beam ends (cos φ ≤ 1e-6).
+//!
+//! On an error the caller holds its last command for the tick (or its own safe command,
+//! e.g. zero deflection): that choice belongs to the firmware, not to the controller.
+//!
+//! # Firmware use
+//! The slow loop (reference model + [`Rise`], or [`StateFeedback`]) runs on the
+//! autopilot at T_s (e.g. 100 Hz); the fast loop ([`Dob`], or [`ServoFeedback`]) beside
+//! the flap drives at T_f = T_s/m (e.g. 2 kHz), holding the last δ_cmd it received.
+//! Everything is generic over `f32` and `f64` (`Gains::DEFAULT.cast::<f32>()` and
+//! `Vessel::TABLE1.cast()`, `Servo::TABLE1.cast()` give the presets in `f32`).
 mod dob;
 mod reference;
 mod rise;
@@ -183,6 +201,14 @@ pub(crate) fn clamp2<T: Real>(x: nalgebra::Vector2<T>, limits: &Option<[T; 2]>) 
             (y, hit)
         }
     }
+}
+
+/// Checks that a computed command (or next state) is finite: finite but extreme
+/// measurements can overflow, and `step` only returns `Ok` with a finite command.
+#[inline]
+pub(crate) fn finite_command<T: Real>(field: &'static str, v: &nalgebra::Vector2<T>) -> Result<()> {
+    crate::error::finite(field, v[0])?;
+    crate::error::finite(field, v[1])
 }
 
 /// Checks the four vessel measurements.

@@ -56,7 +56,8 @@ impl<T: Real> ReferenceModel<T> {
     }
 
     /// Returns the reference at this tick, then advances one RK4 step of T_s towards the
-    /// course command `psi_c` (rad). A non-finite `psi_c` is refused, state untouched.
+    /// course command `psi_c` (rad). A non-finite `psi_c`, or one so large that the state
+    /// overflows, is refused with the state untouched.
     pub fn step(&mut self, psi_c: T) -> Result<Reference<T>> {
         finite("course command", psi_c)?;
         let out = self.output();
@@ -69,9 +70,12 @@ impl<T: Real> ReferenceModel<T> {
         let k4 = self.f(add(x, k3, h), psi_c);
         let sixth = h / c::<T>(6.0);
         let two = c::<T>(2.0);
+        let mut next = x;
         for i in 0..3 {
-            self.x[i] = x[i] + sixth * (k1[i] + two * k2[i] + two * k3[i] + k4[i]);
+            next[i] = x[i] + sixth * (k1[i] + two * k2[i] + two * k3[i] + k4[i]);
+            finite("reference state (overflowed)", next[i])?;
         }
+        self.x = next;
         Ok(out)
     }
 }

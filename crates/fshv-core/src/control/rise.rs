@@ -12,7 +12,7 @@
 //! (44) k̇1 = α3 e2ᵀ r needs ė2; its integral needs none. e2(0), u_int and S start at the
 //! first step after `new`/`reset`. With deflection limits, δ_cmd is clamped and the
 //! integral is not advanced while that would push a saturated surface further (anti-windup).
-use super::{check_limits, check_measurement, clamp2, Reference, VesselMeasurement};
+use super::{check_limits, check_measurement, clamp2, finite_command, Reference, VesselMeasurement};
 use crate::error::{check, finite, Error, Result};
 use crate::model::{inverse2, Vessel, VesselModel};
 use crate::real::{c, sgn, to_f64, wrap_pi, Real};
@@ -120,7 +120,8 @@ impl<T: Real> Rise<T> {
     }
 
     /// One slow tick: measurement and reference at t_k in, δ_cmd out; then the integrals
-    /// advance by T_s. On an error (non-finite input, B̄ singular) nothing changes.
+    /// advance by T_s. On an error (non-finite input, command or state; B̄ singular)
+    /// nothing changes.
     pub fn step(&mut self, y: &VesselMeasurement<T>, r: &Reference<T>) -> Result<SlowOutput<T>> {
         check_measurement(y)?;
         finite("reference yaw", r.yaw)?;
@@ -157,13 +158,14 @@ impl<T: Real> Rise<T> {
                 u_int_next = u_int;
             }
         }
-        if !(u_int_next[0].is_finite() && u_int_next[1].is_finite() && delta_cmd[0].is_finite() && delta_cmd[1].is_finite()) {
-            return Err(Error::NonFinite { field: "rise state", value: to_f64(u_int_next[0] + delta_cmd[0]) });
-        }
+        let s_next = s + p.ts * e2.norm_squared();
+        finite_command("delta_cmd (overflowed)", &delta_cmd)?;
+        finite_command("rise state u_int (overflowed)", &u_int_next)?;
+        finite("rise state S (overflowed)", s_next)?;
         self.started = true;
         self.e2_0 = e2_0;
         self.u_int = u_int_next;
-        self.s = s + p.ts * e2.norm_squared();
+        self.s = s_next;
         Ok(SlowOutput { delta_cmd, k1, e1 })
     }
 }

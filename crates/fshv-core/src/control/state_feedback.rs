@@ -7,7 +7,7 @@
 //!
 //! Its fast part is [`ServoFeedback`](super::ServoFeedback) (§5 with f̂2 ≡ 0).
 use super::rise::b_bar_inv;
-use super::{check_limits, check_measurement, clamp2, Reference, SlowOutput, VesselMeasurement};
+use super::{check_limits, check_measurement, clamp2, finite_command, Reference, SlowOutput, VesselMeasurement};
 use crate::error::{check, finite, Result};
 use crate::model::{Vessel, VesselModel};
 use crate::real::{to_f64, wrap_pi, Real};
@@ -35,7 +35,8 @@ impl<T: Real> StateFeedback<T> {
     /// Stateless: nothing to forget.
     pub fn reset(&mut self) {}
 
-    /// δ_cmd at a tick; `k1` of the output is 0.
+    /// δ_cmd at a tick; `k1` of the output is 0. Errors as in the [module](super)
+    /// docs: non-finite inputs or command, B̄ singular (the controller has no state).
     pub fn step(&mut self, y: &VesselMeasurement<T>, r: &Reference<T>) -> Result<SlowOutput<T>> {
         check_measurement(y)?;
         finite("reference yaw", r.yaw)?;
@@ -48,6 +49,7 @@ impl<T: Real> StateFeedback<T> {
         let xd_ddot = Vector2::new(T::zero(), r.yaw_accel);
         let v = xd_ddot - self.model.f_bar(phi, &x2) + (xd_dot - x2) * self.kd + e1 * self.kp;
         let delta = b_bar_inv(&self.model, phi)? * v;
+        finite_command("delta_cmd (overflowed)", &delta)?;
         Ok(SlowOutput { delta_cmd: clamp2(delta, &self.delta_max).0, k1: T::zero(), e1 })
     }
 }
