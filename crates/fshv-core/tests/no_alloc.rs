@@ -1,6 +1,7 @@
 //! Zero heap allocations over 10,000 steps of each controller, in `f32` and `f64`: a
 //! counting global allocator counts every `alloc`/`realloc` made by this test's thread
-//! while counting is on (other threads, e.g. the harness's, are not counted).
+//! while counting is on (other threads, e.g. the harness's or a parallel test's, are
+//! not counted).
 mod common;
 
 use common::{controllers, Rng};
@@ -10,20 +11,19 @@ use fshv_core::real::c;
 use fshv_core::Real;
 use nalgebra::Vector2;
 use std::alloc::{GlobalAlloc, Layout, System};
-use std::sync::atomic::{AtomicUsize, Ordering};
 
 struct Counting;
 
-static ALLOCS: AtomicUsize = AtomicUsize::new(0);
-
 thread_local! {
-    // const-initialised, no destructor: reading it never allocates.
+    // const-initialised, no destructor: using them never allocates. Both per thread, so
+    // tests running in parallel do not count each other's allocations.
     static COUNTING: Cell<bool> = const { Cell::new(false) };
+    static ALLOCS: Cell<usize> = const { Cell::new(0) };
 }
 
 fn counted() {
     if COUNTING.with(|c| c.get()) {
-        ALLOCS.fetch_add(1, Ordering::Relaxed);
+        ALLOCS.with(|n| n.set(n.get() + 1));
     }
 }
 
@@ -50,11 +50,11 @@ static GLOBAL: Counting = Counting;
 
 /// Allocations made by `f` on this thread.
 fn allocations(f: impl FnOnce()) -> usize {
-    let start = ALLOCS.load(Ordering::Relaxed);
+    let start = ALLOCS.with(|n| n.get());
     COUNTING.with(|c| c.set(true));
     f();
     COUNTING.with(|c| c.set(false));
-    ALLOCS.load(Ordering::Relaxed) - start
+    ALLOCS.with(|n| n.get()) - start
 }
 
 const N: usize = 10_000;
