@@ -13,9 +13,10 @@
 //! first tick whose state is non-finite, rolls past 90° or makes B̄ singular: the log
 //! keeps the finite samples before it and says when.
 use crate::control::{
-    Dob, FastOutput, FastParams, Gains, Reference, ReferenceModel, Rise, RiseParams, ServoFeedback,
+    cast2, Dob, FastOutput, FastParams, Gains, Reference, ReferenceModel, Rise, RiseParams, ServoFeedback,
     SlowOutput, StateFeedback, VesselMeasurement,
 };
+use crate::real::{c, Real};
 use crate::error::{check, Error, Result};
 use crate::metrics::{Metrics, MetricsAcc};
 use crate::model::{Servo, Vessel, VesselModel};
@@ -272,14 +273,14 @@ impl Log {
     }
 }
 
-enum Slow {
-    Rise(Rise<f64>),
-    Sf(StateFeedback<f64>),
+enum Slow<T: Real> {
+    Rise(Rise<T>),
+    Sf(StateFeedback<T>),
 }
 
-impl Slow {
+impl<T: Real> Slow<T> {
     #[inline]
-    fn step(&mut self, y: &VesselMeasurement<f64>, r: &Reference<f64>) -> Result<SlowOutput<f64>> {
+    fn step(&mut self, y: &VesselMeasurement<T>, r: &Reference<T>) -> Result<SlowOutput<T>> {
         match self {
             Slow::Rise(c) => c.step(y, r),
             Slow::Sf(c) => c.step(y, r),
@@ -287,14 +288,14 @@ impl Slow {
     }
 }
 
-enum Fast {
-    Dob(Dob<f64>),
-    Fb(ServoFeedback<f64>),
+enum Fast<T: Real> {
+    Dob(Dob<T>),
+    Fb(ServoFeedback<T>),
 }
 
-impl Fast {
+impl<T: Real> Fast<T> {
     #[inline]
-    fn step(&mut self, cmd: &Vector2<f64>, z1: &Vector2<f64>, z2: &Vector2<f64>) -> Result<FastOutput<f64>> {
+    fn step(&mut self, cmd: &Vector2<T>, z1: &Vector2<T>, z2: &Vector2<T>) -> Result<FastOutput<T>> {
         match self {
             Fast::Dob(c) => c.step(cmd, z1, z2),
             Fast::Fb(c) => c.step(cmd, z1, z2),
@@ -333,7 +334,7 @@ impl Simulator {
         cfg.plant_servo.validate().map_err(|e| prefix_plant(e))?;
         cfg.wave_geometry.validate()?;
         let s = Self { cfg, plant };
-        s.controllers()?; // checks the reference model and limits too
+        s.controllers::<f64>()?; // checks the reference model and limits too
         Ok(s)
     }
 
@@ -342,24 +343,39 @@ impl Simulator {
         &self.cfg
     }
 
-    fn controllers(&self) -> Result<(Slow, Fast, ReferenceModel<f64>)> {
-        let c = &self.cfg;
-        let tf = c.slow_dt / c.fast_substeps as f64;
-        let mut fp = FastParams::from_gains(&c.gains, c.servo, tf);
-        fp.u_max = c.u_max;
-        let (slow, fast) = match c.controller {
+    /// The controllers of this configuration in precision `T`; for `f64` the casts are
+    /// exact, so they are the configured controllers themselves.
+    fn controllers<T: Real>(&self) -> Result<(Slow<T>, Fast<T>, ReferenceModel<T>)> {
+        let cfg = &self.cfg;
+        let tf = cfg.slow_dt / cfg.fast_substeps as f64;
+        let gains: Gains<T> = cfg.gains.cast();
+        let limits = |l: Option<[f64; 2]>| l.map(|l| [c::<T>(l[0]), c::<T>(l[1])]);
+        let delta_max = limits(cfg.delta_max);
+        let mut fp = FastParams::from_gains(&gains, cfg.servo.cast(), c(tf));
+        fp.u_max = limits(cfg.u_max);
+        let (slow, fast) = match cfg.controller {
             ControllerKind::RiseDob => {
-                let mut rp = RiseParams::from_gains(&c.gains, c.slow_dt);
-                rp.delta_max = c.delta_max;
-                (Slow::Rise(Rise::new(rp, c.vessel)?), Fast::Dob(Dob::new(&fp)?))
+                let mut rp = RiseParams::from_gains(&gains, c(cfg.slow_dt));
+                rp.delta_max = delta_max;
+                (Slow::Rise(Rise::new(rp, cfg.vessel.cast())?), Fast::Dob(Dob::new(&fp)?))
             }
             ControllerKind::StateFeedback => (
-                Slow::Sf(StateFeedback::new(c.gains.kp_sf, c.gains.kd_sf, c.vessel, c.delta_max)?),
+                Slow::Sf(StateFeedback::new(gains.kp_sf, gains.kd_sf, cfg.vessel.cast(), delta_max)?),
                 Fast::Fb(ServoFeedback::new(&fp)?),
             ),
         };
-        let refm = ReferenceModel::new(c.reference_wn, c.reference_zeta, c.slow_dt)?;
+        let refm = ReferenceModel::new(c(cfg.reference_wn), c(cfg.reference_zeta), c(cfg.slow_dt))?;
         Ok((slow, fast, refm))
+    }
+
+    /// The simulated vessel (the plant's model, not the controllers').
+    pub fn plant_model(&self) -> &VesselModel<f64> {
+        &self.plant
+    }
+
+    /// The wave moments of the sea `sea` on this plant (for [`Plant::new`]).
+    pub fn wave_field(&self, sea: &Components) -> Result<WaveField> {
+        WaveField::new(sea, &self.cfg.wave_geometry, &self.plant)
     }
 
     /// Checks the options of a run against this configuration.
@@ -387,9 +403,16 @@ impl Simulator {
 
     /// Runs the closed loop in the sea `sea` (empty: calm water).
     pub fn run(&self, o: &RunOptions, sea: &Components) -> Result<Log> {
+        self.run_in::<f64>(o, sea)
+    }
+
+    /// [`run`](Self::run) with the controllers in precision `T` (e.g. `f32`, as on a
+    /// single-precision FPU) while the plant stays in `f64`: measurements are rounded to
+    /// `T` on the way in, commands widened on the way out. `run_in::<f64>` is `run`.
+    pub fn run_in<T: Real>(&self, o: &RunOptions, sea: &Components) -> Result<Log> {
         let n = self.check_options(o)?;
-        let field = WaveField::new(sea, &self.cfg.wave_geometry, &self.plant)?;
-        let mut eng = Engine::new(self, &field, o)?;
+        let field = self.wave_field(sea)?;
+        let mut eng = Engine::<T>::new(self, &field, o)?;
         let cap = if o.decimate > 0 { n / o.decimate + 1 } else { 0 };
         let mut log = Log::with_capacity(cap);
         if o.fast_log {
@@ -538,46 +561,154 @@ pub struct Stop {
     pub reason: String,
 }
 
-/// The state of one run in progress: plant, controllers, time. [`Engine::tick`] is one
-/// slow tick of MODEL.md §9.
-pub struct Engine<'a> {
-    sim: &'a Simulator,
+/// The simulated hardware of one run: the vessel in its sea and the flap servos with
+/// their disturbance d2 — MODEL.md §9 steps 2–3, without controllers. A firmware-style
+/// loop drives it as it would drive the vessel: at each slow tick read
+/// [`sensors`](Self::sensors); at each of the m fast substeps read [`flaps`](Self::flaps)
+/// and write a command with [`servo_substep`](Self::servo_substep) (one RK4 step of T_f,
+/// u_c held, d2 at the stage times); then [`vessel_step`](Self::vessel_step) advances the
+/// vessel by one RK4 step of T_s, its stages using δ at t_k, t_k + T_s/2 (twice) and
+/// t_k + T_s from the servo's run and the waves at every stage.
+#[derive(Debug, Clone)]
+pub struct Plant<'a> {
+    vessel: &'a VesselModel<f64>,
+    servo: Servo,
     field: &'a WaveField,
-    slow: Slow,
-    fast: Fast,
-    refm: ReferenceModel<f64>,
-    course: f64,
     dist: ServoDisturbance,
+    ts: f64,
+    tf: f64,
+    m: usize,
     k: usize,
+    j: usize,
     x: SVector<f64, 6>,
     z1: Vector2<f64>,
     z2: Vector2<f64>,
+    delta_start: Vector2<f64>,
+    delta_mid: Vector2<f64>,
 }
 
-impl<'a> Engine<'a> {
-    /// A run from the initial state of `o`.
+impl<'a> Plant<'a> {
+    /// The plant of `sim` (its `plant_vessel`, `plant_servo`, T_s and m) in the waves of
+    /// `field`, from the initial state and with the servo disturbance of `o`; the servo
+    /// starts at rest at δ = 0.
     pub fn new(sim: &'a Simulator, field: &'a WaveField, o: &RunOptions) -> Result<Self> {
-        let (slow, fast, mut refm) = sim.controllers()?;
+        sim.check_options(o)?;
+        let cfg = &sim.cfg;
         let i = o.initial;
-        refm.reset(i.yaw);
         Ok(Self {
-            sim,
+            vessel: &sim.plant,
+            servo: cfg.plant_servo,
             field,
-            slow,
-            fast,
-            refm,
-            course: o.course,
             dist: o.disturbance,
+            ts: cfg.slow_dt,
+            tf: cfg.slow_dt / cfg.fast_substeps as f64,
+            m: cfg.fast_substeps,
             k: 0,
+            j: 0,
             x: SVector::<f64, 6>::from([i.roll, i.yaw, i.roll_rate, i.yaw_rate, 0.0, 0.0]),
             z1: Vector2::zeros(),
             z2: Vector2::zeros(),
+            delta_start: Vector2::zeros(),
+            delta_mid: Vector2::zeros(),
         })
+    }
+
+    /// t_k = k T_s, the current slow tick's time, s.
+    #[inline]
+    pub fn tick_time(&self) -> f64 {
+        self.k as f64 * self.ts
+    }
+
+    /// t_k + j T_f, the current fast substep's time, s.
+    #[inline]
+    pub fn time(&self) -> f64 {
+        self.tick_time() + self.j as f64 * self.tf
+    }
+
+    /// The vessel state [φ, ψ, p, r, X, Y] at t_k.
+    #[inline]
+    pub fn state(&self) -> &SVector<f64, 6> {
+        &self.x
+    }
+
+    /// What the vessel's sensors read at t_k.
+    #[inline]
+    pub fn sensors(&self) -> VesselMeasurement<f64> {
+        let x = &self.x;
+        VesselMeasurement { roll: x[0], yaw: x[1], roll_rate: x[2], yaw_rate: x[3] }
+    }
+
+    /// What the flap drives read now: deflections δ (rad) and rates δ̇ (rad/s).
+    #[inline]
+    pub fn flaps(&self) -> (Vector2<f64>, Vector2<f64>) {
+        (self.z1, self.z2)
+    }
+
+    /// τ_w at t_k on the vessel at t_k, N·m.
+    #[inline]
+    pub fn wave_moment(&self) -> Vector2<f64> {
+        self.tau(self.tick_time(), &self.x)
     }
 
     #[inline(always)]
     fn tau(&self, t: f64, x: &SVector<f64, 6>) -> Vector2<f64> {
         self.field.moment(t, x[4], x[5], x[1])
+    }
+
+    /// Applies `u_c` to the servos for one fast substep. At most m per tick.
+    #[inline]
+    pub fn servo_substep(&mut self, u_c: &Vector2<f64>) -> Result<()> {
+        check("plant servo substep", self.j as f64, self.j < self.m, "fewer than fast_substeps in this tick: call vessel_step")?;
+        if self.j == 0 {
+            self.delta_start = self.z1;
+        }
+        let (z1, z2) = servo_rk4(&self.servo, &self.dist, self.z1, self.z2, u_c, self.time(), self.tf);
+        self.z1 = z1;
+        self.z2 = z2;
+        self.j += 1;
+        if self.j == self.m / 2 {
+            self.delta_mid = self.z1;
+        }
+        Ok(())
+    }
+
+    /// Advances the vessel from t_k to t_{k+1}, after exactly m servo substeps.
+    #[inline]
+    pub fn vessel_step(&mut self) -> Result<()> {
+        check("plant servo substeps", self.j as f64, self.j == self.m, "fast_substeps servo substeps before each vessel step")?;
+        let (x, t) = (self.x, self.tick_time());
+        let (h, h2) = (self.ts, 0.5 * self.ts);
+        let v = self.vessel;
+        let k1 = v.derivative(&x, &self.delta_start, &self.tau(t, &x));
+        let x2 = x + k1 * h2;
+        let k2 = v.derivative(&x2, &self.delta_mid, &self.tau(t + h2, &x2));
+        let x3 = x + k2 * h2;
+        let k3 = v.derivative(&x3, &self.delta_mid, &self.tau(t + h2, &x3));
+        let x4 = x + k3 * h;
+        let k4 = v.derivative(&x4, &self.z1, &self.tau(t + h, &x4));
+        self.x = x + (k1 + (k2 + k3) * 2.0 + k4) * (h / 6.0);
+        self.k += 1;
+        self.j = 0;
+        Ok(())
+    }
+}
+
+/// The state of one run in progress: the [`Plant`] and the controllers, these in
+/// precision `T` (`f64` by default). [`Engine::tick`] is one slow tick of MODEL.md §9.
+pub struct Engine<'a, T: Real = f64> {
+    plant: Plant<'a>,
+    slow: Slow<T>,
+    fast: Fast<T>,
+    refm: ReferenceModel<T>,
+    course: T,
+}
+
+impl<'a, T: Real> Engine<'a, T> {
+    /// A run from the initial state of `o`.
+    pub fn new(sim: &'a Simulator, field: &'a WaveField, o: &RunOptions) -> Result<Self> {
+        let (slow, fast, mut refm) = sim.controllers::<T>()?;
+        refm.reset(c(o.initial.yaw));
+        Ok(Self { plant: Plant::new(sim, field, o)?, slow, fast, refm, course: c(o.course) })
     }
 
     /// One slow tick at t_k: controllers, then (unless `last`) the plant and the
@@ -586,30 +717,28 @@ impl<'a> Engine<'a> {
     /// not act at t_k (the sample is then lost).
     #[inline]
     pub fn tick(&mut self, last: bool, mut fast_log: Option<&mut FastLog>) -> core::result::Result<(Sample, Option<Stop>), Stop> {
-        let cfg = &self.sim.cfg;
-        let ts = cfg.slow_dt;
-        let m = cfg.fast_substeps;
-        let tf = ts / m as f64;
-        let t = self.k as f64 * ts;
-        let x = self.x;
-        let y = VesselMeasurement { roll: x[0], yaw: x[1], roll_rate: x[2], yaw_rate: x[3] };
+        let plant = &mut self.plant;
+        let t = plant.tick_time();
+        let x = *plant.state();
         let reference = self.refm.output();
-        let slow = self.slow.step(&y, &reference).map_err(|e| Stop { t, reason: format!("slow controller: {e}") })?;
-        let tau = self.tau(t, &x);
-        let (z1_0, z2_0) = (self.z1, self.z2);
+        let slow = self
+            .slow
+            .step(&plant.sensors().cast(), &reference)
+            .map_err(|e| Stop { t, reason: format!("slow controller: {e}") })?;
+        let tau = plant.wave_moment();
+        let (z1_0, z2_0) = plant.flaps();
         let mut first = FastOutput::default();
-        let mut delta_mid = self.z1;
-        let servo = &cfg.plant_servo;
-        for j in 0..m {
-            let tj = t + j as f64 * tf;
+        for j in 0..plant.m {
+            let (z1, z2) = plant.flaps();
             let out = self
                 .fast
-                .step(&slow.delta_cmd, &self.z1, &self.z2)
-                .map_err(|e| Stop { t, reason: format!("fast controller: {e}") })?;
+                .step(&slow.delta_cmd, &cast2(&z1), &cast2(&z2))
+                .map_err(|e| Stop { t, reason: format!("fast controller: {e}") })?
+                .cast::<f64>();
             if let Some(fl) = fast_log.as_deref_mut() {
-                fl.t.push(tj);
-                fl.delta.push([self.z1[0], self.z1[1]]);
-                fl.delta_rate.push([self.z2[0], self.z2[1]]);
+                fl.t.push(plant.time());
+                fl.delta.push([z1[0], z1[1]]);
+                fl.delta_rate.push([z2[0], z2[1]]);
                 fl.u_c.push([out.u_c[0], out.u_c[1]]);
             }
             if j == 0 {
@@ -618,36 +747,21 @@ impl<'a> Engine<'a> {
                     break;
                 }
             }
-            let (z1, z2) = servo_rk4(servo, &self.dist, self.z1, self.z2, &out.u_c, tj, tf);
-            self.z1 = z1;
-            self.z2 = z2;
-            if j + 1 == m / 2 {
-                delta_mid = self.z1;
-            }
+            plant.servo_substep(&out.u_c).map_err(|e| Stop { t, reason: format!("plant: {e}") })?;
         }
-        let sample = Sample { t, x, z1: z1_0, z2: z2_0, slow, fast: first, reference, tau };
+        let sample = Sample { t, x, z1: z1_0, z2: z2_0, slow: slow.cast(), fast: first, reference: reference.cast(), tau };
         if last {
             return Ok((sample, None));
         }
-        // Vessel: RK4 over T_s with δ from the servo's run and waves at every stage.
-        let plant = &self.sim.plant;
-        let (h, h2) = (ts, 0.5 * ts);
-        let k1 = plant.derivative(&x, &z1_0, &tau);
-        let x2 = x + k1 * h2;
-        let k2 = plant.derivative(&x2, &delta_mid, &self.tau(t + h2, &x2));
-        let x3 = x + k2 * h2;
-        let k3 = plant.derivative(&x3, &delta_mid, &self.tau(t + h2, &x3));
-        let x4 = x + k3 * h;
-        let k4 = plant.derivative(&x4, &self.z1, &self.tau(t + h, &x4));
-        self.x = x + (k1 + (k2 + k3) * 2.0 + k4) * (h / 6.0);
+        plant.vessel_step().map_err(|e| Stop { t, reason: format!("plant: {e}") })?;
         let _ = self.refm.step(self.course);
-        self.k += 1;
-        let t1 = self.k as f64 * ts;
-        let finite = self.x.iter().chain(self.z1.iter()).chain(self.z2.iter()).all(|v| v.is_finite());
+        let t1 = plant.tick_time();
+        let (xn, (z1, z2)) = (plant.state(), plant.flaps());
+        let finite = xn.iter().chain(z1.iter()).chain(z2.iter()).all(|v| v.is_finite());
         let stop = if !finite {
             Some(Stop { t: t1, reason: "the state became non-finite".into() })
-        } else if self.x[0].abs() > core::f64::consts::FRAC_PI_2 {
-            Some(Stop { t: t1, reason: format!("rolled past 90 deg (roll = {:.1} deg)", self.x[0].to_degrees()) })
+        } else if xn[0].abs() > core::f64::consts::FRAC_PI_2 {
+            Some(Stop { t: t1, reason: format!("rolled past 90 deg (roll = {:.1} deg)", xn[0].to_degrees()) })
         } else {
             None
         };

@@ -52,6 +52,13 @@ pub struct FastOutput<T: Real> {
     pub f2_hat: Vector2<T>,
 }
 
+impl<T: Real> FastOutput<T> {
+    /// The same output in another scalar type.
+    pub fn cast<U: Real>(&self) -> FastOutput<U> {
+        FastOutput { u_c: super::cast2(&self.u_c), f2_hat: super::cast2(&self.f2_hat) }
+    }
+}
+
 /// The state-feedback law of the fast loop without observer (the baseline's fast part).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct ServoFeedback<T: Real> {

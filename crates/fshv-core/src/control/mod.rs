@@ -54,6 +54,20 @@ pub struct VesselMeasurement<T> {
     pub yaw_rate: T,
 }
 
+impl<T: Real> VesselMeasurement<T> {
+    /// The same measurement in another scalar type (e.g. f64 sensors, f32 controller).
+    pub fn cast<U: Real>(&self) -> VesselMeasurement<U> {
+        let s = |x: T| c::<U>(to_f64(x));
+        VesselMeasurement { roll: s(self.roll), yaw: s(self.yaw), roll_rate: s(self.roll_rate), yaw_rate: s(self.yaw_rate) }
+    }
+}
+
+/// A per-surface vector in another scalar type.
+#[inline]
+pub fn cast2<T: Real, U: Real>(v: &nalgebra::Vector2<T>) -> nalgebra::Vector2<U> {
+    v.map(|x| c::<U>(to_f64(x)))
+}
+
 /// Every gain of both controllers (MODEL.md §10). Per-surface arrays are `[rudder, aileron]`.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Gains<T = f64> {

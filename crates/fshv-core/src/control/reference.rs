@@ -20,6 +20,14 @@ pub struct Reference<T> {
     pub yaw_accel: T,
 }
 
+impl<T: Real> Reference<T> {
+    /// The same reference in another scalar type.
+    pub fn cast<U: Real>(&self) -> Reference<U> {
+        let s = |x: T| c::<U>(to_f64(x));
+        Reference { yaw: s(self.yaw), yaw_rate: s(self.yaw_rate), yaw_accel: s(self.yaw_accel) }
+    }
+}
+
 /// The third-order reference filter.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct ReferenceModel<T> {

@@ -66,6 +66,13 @@ pub struct SlowOutput<T: Real> {
     pub e1: Vector2<T>,
 }
 
+impl<T: Real> SlowOutput<T> {
+    /// The same output in another scalar type.
+    pub fn cast<U: Real>(&self) -> SlowOutput<U> {
+        SlowOutput { delta_cmd: super::cast2(&self.delta_cmd), k1: c(to_f64(self.k1)), e1: super::cast2(&self.e1) }
+    }
+}
+
 /// The RISE controller with its sign integral and adaptive gain.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Rise<T: Real> {
