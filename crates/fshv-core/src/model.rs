@@ -12,7 +12,7 @@
 //! `ẍ = F̄(x1, x2) + B̄(x1) δ + f1`, `B̄ = J M⁻¹ B`, `J = diag(1, cos φ)` (eq. 8).
 //!
 //! Servo, per surface (rudder R, aileron A): `δ̈ = −a2 δ̇ + b2 u_c + d2(t)` with a2 > 0
-//! (MODEL.md §3 [fix]: Table 1's negative a2 would make (11) unstable).
+//! (MODEL.md §3 \[fix\]: Table 1's negative a2 would make (11) unstable).
 use crate::error::{check, Error, Result};
 use crate::real::{c, to_f64, Real};
 use nalgebra::{Matrix2, SVector, Vector2};
@@ -192,7 +192,7 @@ impl<T: Real> VesselModel<T> {
         &self.b
     }
 
-    /// −Cν − Dν − G, eqs. (4)–(5) and MODEL.md's G = [m g GM_T sin φ, 0] [fix].
+    /// −Cν − Dν − G, eqs. (4)–(5) and MODEL.md's G = [m g GM_T sin φ, 0] \[fix\].
     #[inline(always)]
     pub fn passive_moment(&self, phi: T, nu: &Vector2<T>) -> Vector2<T> {
         let p = &self.p;
@@ -247,7 +247,7 @@ impl<T: Real> VesselModel<T> {
 /// Servo parameters per surface `[rudder, aileron]`, eq. (11): a2 in 1/s, b2 in rad/s² per unit command.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Servo<T = f64> {
-    /// Speed factor a2 > 0 (MODEL.md §3 [fix]), 1/s.
+    /// Speed factor a2 > 0 (MODEL.md §3 \[fix\]), 1/s.
     pub a2: [T; 2],
     /// Amplifier gain b2 > 0.
     pub b2: [T; 2],

@@ -8,7 +8,7 @@
 //!
 //! In stretched time τ = t/ε the boundary layer is dy/dτ = [[0, 1], [−c1, −c2]] y
 //! (Hurwitz), with quasi-steady state z = [c1⁻¹ u_s, 0] = [δ_cmd, 0]. The observer is
-//! fed the whole applied command u_c [fix] and updated by the exact zero-order-hold
+//! fed the whole applied command u_c \[fix\] and updated by the exact zero-order-hold
 //! solution of ξ̇ = −l ξ − l(l z2 − a2 z2 + b2 u_c), stable for any T_f: the estimate
 //! error decays as e^{−l t}. [`ServoFeedback`] is the same law with f̂2 ≡ 0 (MODEL.md §6).
 use super::{check_limits, finite_command};
@@ -60,6 +60,22 @@ impl<T: Real> FastOutput<T> {
 }
 
 /// The state-feedback law of the fast loop without observer (the baseline's fast part).
+///
+/// Stateless; a refused sample (non-finite input) leaves the firmware's last u_c:
+///
+/// ```
+/// use fshv_core::control::{FastParams, Gains, ServoFeedback};
+/// use fshv_core::model::Servo;
+/// use nalgebra::Vector2;
+///
+/// let gains: Gains<f32> = Gains::DEFAULT.cast();
+/// let mut fb = ServoFeedback::new(&FastParams::from_gains(&gains, Servo::TABLE1.cast(), 0.0005))?;
+/// let cmd = Vector2::new(0.05f32, 0.0);
+/// let u = fb.step(&cmd, &Vector2::zeros(), &Vector2::zeros())?.u_c;
+/// assert!(u[0] > 0.0 && u[1] == 0.0); // pushes the rudder towards +0.05 rad
+/// assert!(fb.step(&cmd, &Vector2::new(f32::NAN, 0.0), &Vector2::zeros()).is_err());
+/// # Ok::<(), fshv_core::Error>(())
+/// ```
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct ServoFeedback<T: Real> {
     kp: Vector2<T>, // c1/ε²
@@ -124,6 +140,37 @@ fn check_inputs<T: Real>(delta_cmd: &Vector2<T>, z1: &Vector2<T>, z2: &Vector2<T
 }
 
 /// Disturbance-observer state feedback of the servo.
+///
+/// Firmware use, beside the flap drives at T_f = 0.5 ms in `f32`: each substep reads δ
+/// and δ̇, writes u_c, and holds the last u_c if a sample is refused. Here against a
+/// servo δ̈ = −a2 δ̇ + b2 u_c + d with a constant disturbance d, which the observer
+/// rejects:
+///
+/// ```
+/// use fshv_core::control::{Dob, FastParams, Gains};
+/// use fshv_core::model::Servo;
+/// use nalgebra::Vector2;
+///
+/// let gains: Gains<f32> = Gains::DEFAULT.cast();
+/// let servo: Servo<f32> = Servo::TABLE1.cast();
+/// let tf = 0.0005;
+/// let mut dob = Dob::new(&FastParams::from_gains(&gains, servo, tf))?;
+///
+/// let delta_cmd = Vector2::new(0.05f32, -0.02); // from the autopilot, rad
+/// let (mut delta, mut rate) = (Vector2::<f32>::zeros(), Vector2::<f32>::zeros());
+/// let disturbance = Vector2::new(10.0f32, -5.0);
+/// let mut u_c = Vector2::zeros();
+/// for _ in 0..4000 {
+///     if let Ok(out) = dob.step(&delta_cmd, &delta, &rate) {
+///         u_c = out.u_c; // write to the servo amplifiers
+///     }
+///     // (the servo responds; semi-implicit Euler stands in for the hardware)
+///     rate += (servo.accel(&rate, &u_c, &disturbance)) * tf;
+///     delta += rate * tf;
+/// }
+/// assert!((delta - delta_cmd).norm() < 1e-3); // the bias is rejected
+/// # Ok::<(), fshv_core::Error>(())
+/// ```
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Dob<T: Real> {
     fb: ServoFeedback<T>,

@@ -29,6 +29,23 @@ impl<T: Real> Reference<T> {
 }
 
 /// The third-order reference filter.
+///
+/// Stepped once per slow tick before the slow loop, which takes its output:
+///
+/// ```
+/// use fshv_core::control::ReferenceModel;
+///
+/// let mut m = ReferenceModel::new(0.35f32, 1.0, 0.01)?;
+/// m.reset(0.0); // start at the current heading
+/// let course = 60f32.to_radians();
+/// for _ in 0..6000 {
+///     let r = m.step(course)?; // ψ_d, ψ̇_d, ψ̈_d for this tick
+///     assert!(r.yaw <= course + 1e-4);
+/// }
+/// assert!((m.output().yaw - course).abs() < 1e-3);
+/// assert!(m.step(f32::INFINITY).is_err()); // refused, state untouched
+/// # Ok::<(), fshv_core::Error>(())
+/// ```
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct ReferenceModel<T> {
     a0: T, // ω³

@@ -74,6 +74,38 @@ impl<T: Real> SlowOutput<T> {
 }
 
 /// The RISE controller with its sign integral and adaptive gain.
+///
+/// Firmware use, on the autopilot at T_s = 10 ms in `f32`, with 20° deflection limits
+/// (anti-windup) and the last command held when a sample is refused:
+///
+/// ```
+/// use fshv_core::control::{Gains, Reference, ReferenceModel, Rise, RiseParams, VesselMeasurement};
+/// use fshv_core::model::Vessel;
+/// use nalgebra::Vector2;
+///
+/// let gains: Gains<f32> = Gains::DEFAULT.cast();
+/// let mut params = RiseParams::from_gains(&gains, 0.01);
+/// params.delta_max = Some([0.35, 0.35]); // rad
+/// let mut rise = Rise::new(params, Vessel::TABLE1.cast())?;
+/// let mut reference = ReferenceModel::new(0.35f32, 1.0, 0.01)?;
+/// reference.reset(0.0); // the heading now
+///
+/// let mut delta_cmd = Vector2::zeros();
+/// for tick in 0..100 {
+///     // read_sensors(): roll, heading, body rates (rad, rad/s)
+///     let roll = if tick == 50 { f32::NAN } else { 0.0 }; // a sensor glitch
+///     let y = VesselMeasurement { roll, yaw: 0.0, roll_rate: 0.0, yaw_rate: 0.0 };
+///     let r = reference.step(30f32.to_radians())?;
+///     match rise.step(&y, &r) {
+///         Ok(out) => delta_cmd = out.delta_cmd,
+///         Err(_) => {} // refused, state untouched: hold the last command
+///     }
+///     // send delta_cmd to the flap drives
+///     assert!(delta_cmd.iter().all(|d| d.abs() <= 0.35));
+/// }
+/// assert!(delta_cmd[0] != 0.0);
+/// # Ok::<(), fshv_core::Error>(())
+/// ```
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Rise<T: Real> {
     par: RiseParams<T>,

@@ -14,6 +14,25 @@ use crate::real::{to_f64, wrap_pi, Real};
 use nalgebra::Vector2;
 
 /// Feedback linearisation + PD on the nominal vessel model.
+///
+/// The baseline slow loop at T_s, in `f64` here (the same code runs in `f32`):
+///
+/// ```
+/// use fshv_core::control::{Gains, Reference, StateFeedback, VesselMeasurement};
+/// use fshv_core::model::Vessel;
+/// use fshv_core::Error;
+///
+/// let g = Gains::DEFAULT;
+/// let mut sf = StateFeedback::new(g.kp_sf, g.kd_sf, Vessel::TABLE1, Some([0.35, 0.35]))?;
+/// let y = VesselMeasurement { roll: 0.0, yaw: 0.0, roll_rate: 0.0, yaw_rate: 0.0 };
+/// let r = Reference { yaw: 0.1, yaw_rate: 0.0, yaw_accel: 0.0 };
+/// let cmd = sf.step(&y, &r)?.delta_cmd; // to the flap drives
+/// assert!(cmd.iter().all(|d| d.is_finite() && d.abs() <= 0.35));
+/// // On its beam ends B̄(φ) is singular: refused, hold the last command.
+/// let beam = VesselMeasurement { roll: core::f64::consts::FRAC_PI_2, ..y };
+/// assert!(matches!(sf.step(&beam, &r), Err(Error::Singular { .. })));
+/// # Ok::<(), Error>(())
+/// ```
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct StateFeedback<T: Real> {
     kp: T,
