@@ -11,4 +11,8 @@ py=.venv/bin/python
 $py -m pip install --quiet "maturin>=1.7,<2"
 $py -m pip install --quiet -e ".[test]"
 cargo test --workspace --exclude fshv-py --quiet
+# no_std proof: a #![no_std] #![no_main] binary using the controllers must link and run
+cargo build --quiet -p fshv-firmware-check --profile firmware --features firmware
+target/firmware/fshv-firmware-check
+cargo build --quiet -p fshv-core --no-default-features
 $py -m pytest -q "$@"

@@ -612,7 +612,7 @@ impl PySimulator {
             fast_log,
         };
         self.sim.check_options(&o).map_err(value_error)?;
-        let log = detach_interruptible(py, |cancel| self.sim.run_cancellable(&o, &sea, cancel))?;
+        let log = detach_interruptible(py, |cancel| self.sim.run_with::<f64>(&o, &sea, cancel))?;
         log_to_dict(py, log)
     }
 

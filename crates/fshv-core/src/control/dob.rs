@@ -8,10 +8,10 @@
 //!
 //! In stretched time τ = t/ε the boundary layer is dy/dτ = [[0, 1], [−c1, −c2]] y
 //! (Hurwitz), with quasi-steady state z = [c1⁻¹ u_s, 0] = [δ_cmd, 0]. The observer is
-//! fed the whole applied command u_c [fix] and updated by the exact zero-order-hold
+//! fed the whole applied command u_c \[fix\] and updated by the exact zero-order-hold
 //! solution of ξ̇ = −l ξ − l(l z2 − a2 z2 + b2 u_c), stable for any T_f: the estimate
 //! error decays as e^{−l t}. [`ServoFeedback`] is the same law with f̂2 ≡ 0 (MODEL.md §6).
-use super::check_limits;
+use super::{check_limits, finite_command};
 use crate::error::{check, finite, Result};
 use crate::model::Servo;
 use crate::real::{to_f64, Real};
@@ -52,7 +52,30 @@ pub struct FastOutput<T: Real> {
     pub f2_hat: Vector2<T>,
 }
 
+impl<T: Real> FastOutput<T> {
+    /// The same output in another scalar type.
+    pub fn cast<U: Real>(&self) -> FastOutput<U> {
+        FastOutput { u_c: super::cast2(&self.u_c), f2_hat: super::cast2(&self.f2_hat) }
+    }
+}
+
 /// The state-feedback law of the fast loop without observer (the baseline's fast part).
+///
+/// Stateless; a refused sample (non-finite input) leaves the firmware's last u_c:
+///
+/// ```
+/// use fshv_core::control::{FastParams, Gains, ServoFeedback};
+/// use fshv_core::model::Servo;
+/// use nalgebra::Vector2;
+///
+/// let gains: Gains<f32> = Gains::DEFAULT.cast();
+/// let mut fb = ServoFeedback::new(&FastParams::from_gains(&gains, Servo::TABLE1.cast(), 0.0005))?;
+/// let cmd = Vector2::new(0.05f32, 0.0);
+/// let u = fb.step(&cmd, &Vector2::zeros(), &Vector2::zeros())?.u_c;
+/// assert!(u[0] > 0.0 && u[1] == 0.0); // pushes the rudder towards +0.05 rad
+/// assert!(fb.step(&cmd, &Vector2::new(f32::NAN, 0.0), &Vector2::zeros()).is_err());
+/// # Ok::<(), fshv_core::Error>(())
+/// ```
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct ServoFeedback<T: Real> {
     kp: Vector2<T>, // c1/ε²
@@ -97,10 +120,13 @@ impl<T: Real> ServoFeedback<T> {
         super::clamp2(u, &self.u_max).0
     }
 
-    /// u_c for deflections `z1` (rad) and rates `z2` (rad/s) towards `delta_cmd`.
+    /// u_c for deflections `z1` (rad) and rates `z2` (rad/s) towards `delta_cmd`. Errors
+    /// (state untouched; this law has none): a non-finite input or command.
     pub fn step(&mut self, delta_cmd: &Vector2<T>, z1: &Vector2<T>, z2: &Vector2<T>) -> Result<FastOutput<T>> {
         check_inputs(delta_cmd, z1, z2)?;
-        Ok(FastOutput { u_c: self.law(delta_cmd, z1, z2, &Vector2::zeros()), f2_hat: Vector2::zeros() })
+        let u_c = self.law(delta_cmd, z1, z2, &Vector2::zeros());
+        finite_command("u_c (overflowed)", &u_c)?;
+        Ok(FastOutput { u_c, f2_hat: Vector2::zeros() })
     }
 }
 
@@ -114,6 +140,37 @@ fn check_inputs<T: Real>(delta_cmd: &Vector2<T>, z1: &Vector2<T>, z2: &Vector2<T
 }
 
 /// Disturbance-observer state feedback of the servo.
+///
+/// Firmware use, beside the flap drives at T_f = 0.5 ms in `f32`: each substep reads δ
+/// and δ̇, writes u_c, and holds the last u_c if a sample is refused. Here against a
+/// servo δ̈ = −a2 δ̇ + b2 u_c + d with a constant disturbance d, which the observer
+/// rejects:
+///
+/// ```
+/// use fshv_core::control::{Dob, FastParams, Gains};
+/// use fshv_core::model::Servo;
+/// use nalgebra::Vector2;
+///
+/// let gains: Gains<f32> = Gains::DEFAULT.cast();
+/// let servo: Servo<f32> = Servo::TABLE1.cast();
+/// let tf = 0.0005;
+/// let mut dob = Dob::new(&FastParams::from_gains(&gains, servo, tf))?;
+///
+/// let delta_cmd = Vector2::new(0.05f32, -0.02); // from the autopilot, rad
+/// let (mut delta, mut rate) = (Vector2::<f32>::zeros(), Vector2::<f32>::zeros());
+/// let disturbance = Vector2::new(10.0f32, -5.0);
+/// let mut u_c = Vector2::zeros();
+/// for _ in 0..4000 {
+///     if let Ok(out) = dob.step(&delta_cmd, &delta, &rate) {
+///         u_c = out.u_c; // write to the servo amplifiers
+///     }
+///     // (the servo responds; semi-implicit Euler stands in for the hardware)
+///     rate += (servo.accel(&rate, &u_c, &disturbance)) * tf;
+///     delta += rate * tf;
+/// }
+/// assert!((delta - delta_cmd).norm() < 1e-3); // the bias is rejected
+/// # Ok::<(), fshv_core::Error>(())
+/// ```
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Dob<T: Real> {
     fb: ServoFeedback<T>,
@@ -151,6 +208,7 @@ impl<T: Real> Dob<T> {
     }
 
     /// One fast substep: u_c from (δ_cmd, z1, z2), then the observer advances by T_f.
+    /// On an error (non-finite input, command or observer state) ξ is left as it was.
     pub fn step(&mut self, delta_cmd: &Vector2<T>, z1: &Vector2<T>, z2: &Vector2<T>) -> Result<FastOutput<T>> {
         check_inputs(delta_cmd, z1, z2)?;
         let lz2 = self.l.component_mul(z2);
@@ -158,7 +216,10 @@ impl<T: Real> Dob<T> {
         let f2_hat = xi + lz2;
         let u_c = self.fb.law(delta_cmd, z1, z2, &f2_hat);
         let drive = lz2 - self.fb.a2.component_mul(z2) + self.fb.b2.component_mul(&u_c);
-        self.xi = self.decay.component_mul(&xi) - self.one_m_decay.component_mul(&drive);
+        let xi_next = self.decay.component_mul(&xi) - self.one_m_decay.component_mul(&drive);
+        finite_command("u_c (overflowed)", &u_c)?;
+        finite_command("observer state xi (overflowed)", &xi_next)?;
+        self.xi = xi_next;
         self.started = true;
         Ok(FastOutput { u_c, f2_hat })
     }

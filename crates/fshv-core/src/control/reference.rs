@@ -20,7 +20,32 @@ pub struct Reference<T> {
     pub yaw_accel: T,
 }
 
+impl<T: Real> Reference<T> {
+    /// The same reference in another scalar type.
+    pub fn cast<U: Real>(&self) -> Reference<U> {
+        let s = |x: T| c::<U>(to_f64(x));
+        Reference { yaw: s(self.yaw), yaw_rate: s(self.yaw_rate), yaw_accel: s(self.yaw_accel) }
+    }
+}
+
 /// The third-order reference filter.
+///
+/// Stepped once per slow tick before the slow loop, which takes its output:
+///
+/// ```
+/// use fshv_core::control::ReferenceModel;
+///
+/// let mut m = ReferenceModel::new(0.35f32, 1.0, 0.01)?;
+/// m.reset(0.0); // start at the current heading
+/// let course = 60f32.to_radians();
+/// for _ in 0..6000 {
+///     let r = m.step(course)?; // ψ_d, ψ̇_d, ψ̈_d for this tick
+///     assert!(r.yaw <= course + 1e-4);
+/// }
+/// assert!((m.output().yaw - course).abs() < 1e-3);
+/// assert!(m.step(f32::INFINITY).is_err()); // refused, state untouched
+/// # Ok::<(), fshv_core::Error>(())
+/// ```
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct ReferenceModel<T> {
     a0: T, // ω³
@@ -56,7 +81,8 @@ impl<T: Real> ReferenceModel<T> {
     }
 
     /// Returns the reference at this tick, then advances one RK4 step of T_s towards the
-    /// course command `psi_c` (rad). A non-finite `psi_c` is refused, state untouched.
+    /// course command `psi_c` (rad). A non-finite `psi_c`, or one so large that the state
+    /// overflows, is refused with the state untouched.
     pub fn step(&mut self, psi_c: T) -> Result<Reference<T>> {
         finite("course command", psi_c)?;
         let out = self.output();
@@ -69,9 +95,12 @@ impl<T: Real> ReferenceModel<T> {
         let k4 = self.f(add(x, k3, h), psi_c);
         let sixth = h / c::<T>(6.0);
         let two = c::<T>(2.0);
+        let mut next = x;
         for i in 0..3 {
-            self.x[i] = x[i] + sixth * (k1[i] + two * k2[i] + two * k3[i] + k4[i]);
+            next[i] = x[i] + sixth * (k1[i] + two * k2[i] + two * k3[i] + k4[i]);
+            finite("reference state (overflowed)", next[i])?;
         }
+        self.x = next;
         Ok(out)
     }
 }

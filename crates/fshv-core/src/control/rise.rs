@@ -12,7 +12,7 @@
 //! (44) k̇1 = α3 e2ᵀ r needs ė2; its integral needs none. e2(0), u_int and S start at the
 //! first step after `new`/`reset`. With deflection limits, δ_cmd is clamped and the
 //! integral is not advanced while that would push a saturated surface further (anti-windup).
-use super::{check_limits, check_measurement, clamp2, Reference, VesselMeasurement};
+use super::{check_limits, check_measurement, clamp2, finite_command, Reference, VesselMeasurement};
 use crate::error::{check, finite, Error, Result};
 use crate::model::{inverse2, Vessel, VesselModel};
 use crate::real::{c, sgn, to_f64, wrap_pi, Real};
@@ -66,7 +66,46 @@ pub struct SlowOutput<T: Real> {
     pub e1: Vector2<T>,
 }
 
+impl<T: Real> SlowOutput<T> {
+    /// The same output in another scalar type.
+    pub fn cast<U: Real>(&self) -> SlowOutput<U> {
+        SlowOutput { delta_cmd: super::cast2(&self.delta_cmd), k1: c(to_f64(self.k1)), e1: super::cast2(&self.e1) }
+    }
+}
+
 /// The RISE controller with its sign integral and adaptive gain.
+///
+/// Firmware use, on the autopilot at T_s = 10 ms in `f32`, with 20° deflection limits
+/// (anti-windup) and the last command held when a sample is refused:
+///
+/// ```
+/// use fshv_core::control::{Gains, Reference, ReferenceModel, Rise, RiseParams, VesselMeasurement};
+/// use fshv_core::model::Vessel;
+/// use nalgebra::Vector2;
+///
+/// let gains: Gains<f32> = Gains::DEFAULT.cast();
+/// let mut params = RiseParams::from_gains(&gains, 0.01);
+/// params.delta_max = Some([0.35, 0.35]); // rad
+/// let mut rise = Rise::new(params, Vessel::TABLE1.cast())?;
+/// let mut reference = ReferenceModel::new(0.35f32, 1.0, 0.01)?;
+/// reference.reset(0.0); // the heading now
+///
+/// let mut delta_cmd = Vector2::zeros();
+/// for tick in 0..100 {
+///     // read_sensors(): roll, heading, body rates (rad, rad/s)
+///     let roll = if tick == 50 { f32::NAN } else { 0.0 }; // a sensor glitch
+///     let y = VesselMeasurement { roll, yaw: 0.0, roll_rate: 0.0, yaw_rate: 0.0 };
+///     let r = reference.step(30f32.to_radians())?;
+///     match rise.step(&y, &r) {
+///         Ok(out) => delta_cmd = out.delta_cmd,
+///         Err(_) => {} // refused, state untouched: hold the last command
+///     }
+///     // send delta_cmd to the flap drives
+///     assert!(delta_cmd.iter().all(|d| d.abs() <= 0.35));
+/// }
+/// assert!(delta_cmd[0] != 0.0);
+/// # Ok::<(), fshv_core::Error>(())
+/// ```
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Rise<T: Real> {
     par: RiseParams<T>,
@@ -120,7 +159,8 @@ impl<T: Real> Rise<T> {
     }
 
     /// One slow tick: measurement and reference at t_k in, δ_cmd out; then the integrals
-    /// advance by T_s. On an error (non-finite input, B̄ singular) nothing changes.
+    /// advance by T_s. On an error (non-finite input, command or state; B̄ singular)
+    /// nothing changes.
     pub fn step(&mut self, y: &VesselMeasurement<T>, r: &Reference<T>) -> Result<SlowOutput<T>> {
         check_measurement(y)?;
         finite("reference yaw", r.yaw)?;
@@ -157,13 +197,14 @@ impl<T: Real> Rise<T> {
                 u_int_next = u_int;
             }
         }
-        if !(u_int_next[0].is_finite() && u_int_next[1].is_finite() && delta_cmd[0].is_finite() && delta_cmd[1].is_finite()) {
-            return Err(Error::NonFinite { field: "rise state", value: to_f64(u_int_next[0] + delta_cmd[0]) });
-        }
+        let s_next = s + p.ts * e2.norm_squared();
+        finite_command("delta_cmd (overflowed)", &delta_cmd)?;
+        finite_command("rise state u_int (overflowed)", &u_int_next)?;
+        finite("rise state S (overflowed)", s_next)?;
         self.started = true;
         self.e2_0 = e2_0;
         self.u_int = u_int_next;
-        self.s = s + p.ts * e2.norm_squared();
+        self.s = s_next;
         Ok(SlowOutput { delta_cmd, k1, e1 })
     }
 }

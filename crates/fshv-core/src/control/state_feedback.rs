@@ -7,13 +7,32 @@
 //!
 //! Its fast part is [`ServoFeedback`](super::ServoFeedback) (§5 with f̂2 ≡ 0).
 use super::rise::b_bar_inv;
-use super::{check_limits, check_measurement, clamp2, Reference, SlowOutput, VesselMeasurement};
+use super::{check_limits, check_measurement, clamp2, finite_command, Reference, SlowOutput, VesselMeasurement};
 use crate::error::{check, finite, Result};
 use crate::model::{Vessel, VesselModel};
 use crate::real::{to_f64, wrap_pi, Real};
 use nalgebra::Vector2;
 
 /// Feedback linearisation + PD on the nominal vessel model.
+///
+/// The baseline slow loop at T_s, in `f64` here (the same code runs in `f32`):
+///
+/// ```
+/// use fshv_core::control::{Gains, Reference, StateFeedback, VesselMeasurement};
+/// use fshv_core::model::Vessel;
+/// use fshv_core::Error;
+///
+/// let g = Gains::DEFAULT;
+/// let mut sf = StateFeedback::new(g.kp_sf, g.kd_sf, Vessel::TABLE1, Some([0.35, 0.35]))?;
+/// let y = VesselMeasurement { roll: 0.0, yaw: 0.0, roll_rate: 0.0, yaw_rate: 0.0 };
+/// let r = Reference { yaw: 0.1, yaw_rate: 0.0, yaw_accel: 0.0 };
+/// let cmd = sf.step(&y, &r)?.delta_cmd; // to the flap drives
+/// assert!(cmd.iter().all(|d| d.is_finite() && d.abs() <= 0.35));
+/// // On its beam ends B̄(φ) is singular: refused, hold the last command.
+/// let beam = VesselMeasurement { roll: core::f64::consts::FRAC_PI_2, ..y };
+/// assert!(matches!(sf.step(&beam, &r), Err(Error::Singular { .. })));
+/// # Ok::<(), Error>(())
+/// ```
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct StateFeedback<T: Real> {
     kp: T,
@@ -35,7 +54,8 @@ impl<T: Real> StateFeedback<T> {
     /// Stateless: nothing to forget.
     pub fn reset(&mut self) {}
 
-    /// δ_cmd at a tick; `k1` of the output is 0.
+    /// δ_cmd at a tick; `k1` of the output is 0. Errors as in the [module](super)
+    /// docs: non-finite inputs or command, B̄ singular (the controller has no state).
     pub fn step(&mut self, y: &VesselMeasurement<T>, r: &Reference<T>) -> Result<SlowOutput<T>> {
         check_measurement(y)?;
         finite("reference yaw", r.yaw)?;
@@ -48,6 +68,7 @@ impl<T: Real> StateFeedback<T> {
         let xd_ddot = Vector2::new(T::zero(), r.yaw_accel);
         let v = xd_ddot - self.model.f_bar(phi, &x2) + (xd_dot - x2) * self.kd + e1 * self.kp;
         let delta = b_bar_inv(&self.model, phi)? * v;
+        finite_command("delta_cmd (overflowed)", &delta)?;
         Ok(SlowOutput { delta_cmd: clamp2(delta, &self.delta_max).0, k1: T::zero(), e1 })
     }
 }
