@@ -49,3 +49,7 @@ class Simulator:
         decimate: Optional[int] = None,
         fast_log: bool = False,
     ) -> Dict[str, Any]: ...
+
+def slow_jacobian(
+    vessel: Mapping[str, float], roll: float = 0.0, x2: Tuple[float, float] = (0.0, 0.0)
+) -> Dict[str, _F]: ...
