@@ -10,7 +10,7 @@ engine is Rust (``fshv._core``); this package adds parameter objects, plots and 
 >>> round(float(traj.yaw[-1]) * 180 / 3.141592653589793, 1)
 60.0
 """
-from . import _core, scenarios
+from . import _core, analysis, paper, scenarios
 from .params import DEFAULTS, Gains, Servo, Vessel, WaveGeometry
 from .sea import Sea
 from .simulator import METRIC_NAMES, FastLog, Simulator, Trajectory

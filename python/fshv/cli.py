@@ -1,4 +1,5 @@
-"""Command line: ``fshv demo`` (a short study: both controllers, one turn in waves)."""
+"""Command line: ``fshv demo`` (a short study: both controllers, one turn in waves) and
+``fshv paper`` (the paper's §4 study: figures, report and verdicts)."""
 from __future__ import annotations
 
 import argparse
@@ -60,6 +61,24 @@ def demo(out: str = "fshv_demo.png", course: float = 60.0, duration: float = 60.
     return 0
 
 
+def paper(out: str, duration: float, seed: int, progress: bool) -> int:
+    from .analysis import SEPARATION_WARN
+    from .paper import CLAIMS, reproduce
+
+    study = reproduce(out, duration=duration, seed=seed, progress=progress)
+    t = study.timings
+    print(f"fshv paper: {len(study.runs) + len(study.paper_gains)} runs, {len(study.figures)} figures in {t['total_s']:.1f} s")
+    for claim in CLAIMS:
+        print(f"  {claim.text:<32} {study.overall[claim.key]}")
+    for key, tr in study.paper_gains.items():
+        print(f"  paper gains (79), {key:<16} " + (f"diverged at {tr.diverged_at:.2f} s" if tr.diverged else "did not diverge"))
+    for name in ("default", "paper"):
+        ts = study.time_scales[name]
+        print(f"  time scales, {name} gains: separation {ts['separation']:.3g}" + (f" (under {SEPARATION_WARN:g}: poorly separated)" if ts["separation"] < SEPARATION_WARN else ""))
+    print(f"report: {study.report_path}")
+    return 0
+
+
 def main(argv: Optional[List[str]] = None) -> int:
     p = argparse.ArgumentParser(prog="fshv", description="FSHV course keeping: simulator and studies")
     sub = p.add_subparsers(dest="cmd", required=True)
@@ -69,10 +88,17 @@ def main(argv: Optional[List[str]] = None) -> int:
     d.add_argument("--duration", type=float, default=60.0, help="simulated time, s")
     d.add_argument("--hs", type=float, default=1.5, help="significant wave height, m")
     d.add_argument("--seed", type=int, default=1, help="wave phase seed")
+    pp = sub.add_parser("paper", help="the paper's §4 study: Figures 3-12, report.md with verdicts, time scales")
+    pp.add_argument("--out", default="paper", help="output directory (created)")
+    pp.add_argument("--duration", type=float, default=60.0, help="simulated time per run, s")
+    pp.add_argument("--seed", type=int, default=1, help="wave phase seed")
+    pp.add_argument("--no-progress", action="store_true", help="no progress bar on stderr")
     a = p.parse_args(argv)
     try:
         if a.cmd == "demo":
             return demo(a.out, a.course, a.duration, a.hs, a.seed)
+        if a.cmd == "paper":
+            return paper(a.out, a.duration, a.seed, not a.no_progress)
     except (ValueError, TypeError) as e:
         print(f"fshv: error: {e}", file=sys.stderr)
         return 2
