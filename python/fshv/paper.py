@@ -333,6 +333,20 @@ def _save(fig: Any, study: Study, name: str) -> str:
     return name
 
 
+#: The paper's figure number of the roll/yaw angle figure of each course (+4: its time scales).
+FIG_NUMBER = {(-30.0, "roll"): 3, (-30.0, "yaw"): 4, (60.0, "roll"): 5, (60.0, "yaw"): 6}
+
+
+def _finish(fig: Any, axes: Sequence[Any], study: Study, title: str, name: str) -> str:
+    """Grid and legend on every axis, the title, and the PNG written."""
+    for a in axes:
+        a.grid(alpha=0.3)
+        a.legend(loc="best", fontsize=8)
+    fig.suptitle(title, fontsize=10)
+    fig.tight_layout()
+    return _save(fig, study, name)
+
+
 def _pair(study: Study, case: Case) -> List[Tuple[str, Trajectory]]:
     return [(ctl, study.runs[(case.key, ctl)]) for ctl in CONTROLLERS]
 
@@ -341,7 +355,6 @@ def _angle_figures(study: Study) -> List[str]:
     """Figs. 3–6: roll (3, 5) and yaw (4, 6) angle and rate, proposed vs standard."""
     plt = _plt()
     out = []
-    numbers = {(-30.0, "roll"): 3, (-30.0, "yaw"): 4, (60.0, "roll"): 5, (60.0, "yaw"): 6}
     for case in CASES:
         for what in ("roll", "yaw"):
             fig, ax = plt.subplots(2, 1, figsize=(8, 6), sharex=True)
@@ -358,13 +371,8 @@ def _angle_figures(study: Study) -> List[str]:
             ax[0].set_ylabel(f"{what} angle {sym} (deg)")
             ax[1].set_ylabel(f"{what} rate {rsym} (deg/s)")
             ax[1].set_xlabel("time (s)")
-            for a in ax:
-                a.grid(alpha=0.3)
-                a.legend(loc="best", fontsize=8)
-            n = numbers[(case.course_deg, what)]
-            fig.suptitle(f"Fig. {n}: {what} dynamics, {case.title}", fontsize=10)
-            fig.tight_layout()
-            out.append(_save(fig, study, f"fig{n:02d}_{what}_{case.key}.png"))
+            n = FIG_NUMBER[(case.course_deg, what)]
+            out.append(_finish(fig, ax, study, f"Fig. {n}: {what} dynamics, {case.title}", _fig(what, case)))
     return out
 
 
@@ -372,7 +380,6 @@ def _time_scale_figures(study: Study) -> List[str]:
     """Figs. 7–10: the slow (vessel, s) and fast (servo, ms, fast-rate log) time scales."""
     plt = _plt()
     out = []
-    numbers = {(-30.0, "roll"): 7, (-30.0, "yaw"): 8, (60.0, "roll"): 9, (60.0, "yaw"): 10}
     for case in CASES:
         for what, surface in (("roll", 1), ("yaw", 0)):
             fig, (ax_s, ax_f) = plt.subplots(2, 1, figsize=(8, 6.5))
@@ -392,9 +399,11 @@ def _time_scale_figures(study: Study) -> List[str]:
                 ax_s.annotate(
                     f"proposed settled (|ψ_c − ψ| < 1°): {ts:.1f} s",
                     xy=(ts, y),
-                    xytext=(ts + 0.1 * study.duration, y + (0.3 if what == "roll" else -0.25 * case.course_deg)),
+                    xytext=(0.4, 0.06 if what == "roll" else 0.45),
+                    textcoords="axes fraction",
                     arrowprops=dict(arrowstyle="->"),
                     fontsize=8,
+                    bbox=dict(boxstyle="round", fc="white", alpha=0.8),
                 )
             lag = study.servo_lag_s[case.key][SURFACES[surface]]
             f = tr.fast
@@ -410,13 +419,9 @@ def _time_scale_figures(study: Study) -> List[str]:
             ax_s.set_xlabel("slow time scale: time (s)")
             ax_f.set_ylabel(f"{SURFACES[surface]} deflection (deg)")
             ax_f.set_xlabel(f"fast time scale: time (ms), fast-rate log (T_f = {float(f.t[1] - f.t[0]) * 1e3:g} ms)")
-            for a in (ax_s, ax_f):
-                a.grid(alpha=0.3)
-                a.legend(loc="best", fontsize=8)
-            n = numbers[(case.course_deg, what)]
-            fig.suptitle(f"Fig. {n}: {what} response on two time scales, {case.title}", fontsize=10)
-            fig.tight_layout()
-            out.append(_save(fig, study, f"fig{n:02d}_timescales_{what}_{case.key}.png"))
+            n = FIG_NUMBER[(case.course_deg, what)] + 4
+            title = f"Fig. {n}: {what} response on two time scales, {case.title}"
+            out.append(_finish(fig, (ax_s, ax_f), study, title, f"fig{n:02d}_timescales_{what}_{case.key}.png"))
     return out
 
 
@@ -433,13 +438,9 @@ def _control_figures(study: Study) -> List[str]:
                 ax[i].plot(f.t[::step], f.u_c[::step, i], label=LABELS[ctl], **STYLE[ctl])
         for i, s in enumerate(SURFACES):
             ax[i].set_ylabel(f"u_c, {s} (servo command)")
-            ax[i].grid(alpha=0.3)
-            ax[i].legend(loc="best", fontsize=8)
         ax[1].set_xlabel("time (s)")
         n = 11 if case.course_deg < 0 else 12
-        fig.suptitle(f"Fig. {n}: composite control input u_c, {case.title}", fontsize=10)
-        fig.tight_layout()
-        out.append(_save(fig, study, f"fig{n:02d}_control_{case.key}.png"))
+        out.append(_finish(fig, ax, study, f"Fig. {n}: composite control input u_c, {case.title}", f"fig{n:02d}_control_{case.key}.png"))
     return out
 
 
@@ -776,7 +777,7 @@ def write_report(study: Study) -> str:
         for key, label in TABLE_ROWS:
             L.append(f"| {label} `{key}` | {fmt(m['rise_dob'][key])} | {fmt(m['state_feedback'][key])} |")
         L.append("")
-        L.append(f"![Fig. roll]({_fig(study, 'roll', case)}) ![Fig. yaw]({_fig(study, 'yaw', case)})")
+        L.append(f"![Fig. roll]({_fig('roll', case)}) ![Fig. yaw]({_fig('yaw', case)})")
     L.append("")
     L.append("## The paper's gains (79)")
     L.append("")
@@ -817,9 +818,9 @@ def write_report(study: Study) -> str:
     return path
 
 
-def _fig(study: Study, what: str, case: Case) -> str:
-    n = {(-30.0, "roll"): 3, (-30.0, "yaw"): 4, (60.0, "roll"): 5, (60.0, "yaw"): 6}[(case.course_deg, what)]
-    return f"fig{n:02d}_{what}_{case.key}.png"
+def _fig(what: str, case: Case) -> str:
+    """File name of Fig. 3–6 for a case."""
+    return f"fig{FIG_NUMBER[(case.course_deg, what)]:02d}_{what}_{case.key}.png"
 
 
 def _json_default(o: Any) -> Any:

@@ -1,0 +1,224 @@
+"""The paper study (`fshv paper`, fshv.paper.reproduce): its files, and that the report's
+numbers are the runs' numbers and its verdicts follow from them."""
+import json
+import math
+import re
+
+import numpy as np
+import pytest
+
+import fshv
+from fshv import paper
+from fshv.analysis import time_scales
+from fshv.cli import main
+from fshv.scenarios import SERVO_DISTURBANCE, paper_sea, perturbed_plant
+
+PNG = b"\x89PNG\r\n\x1a\n"
+
+
+@pytest.fixture(scope="module")
+def study(tmp_path_factory):
+    return paper.reproduce(str(tmp_path_factory.mktemp("paper")))
+
+
+@pytest.fixture(scope="module")
+def report(study):
+    with open(study.report_path, encoding="utf-8") as fh:
+        return fh.read()
+
+
+def independent_run(course, plant, controller, duration=60.0, seed=1, gains=None):
+    """The study's case built from fshv's public pieces, not from fshv.paper."""
+    kw = {}
+    dist = (0.0, 0.0)
+    if plant == "perturbed":
+        pv, ps = perturbed_plant()
+        kw = dict(plant_vessel=pv, plant_servo=ps)
+        dist = SERVO_DISTURBANCE
+    sim = fshv.Simulator(controller=controller, gains=gains, **kw)
+    return sim.run(course, duration, sea=paper_sea(seed), servo_disturbance=dist, fast_log=True)
+
+
+def case_tables(text):
+    """{case key: {metric: (proposed, standard)}} parsed from report.md."""
+    out = {}
+    for block in re.split(r"^### ", text, flags=re.M)[1:]:
+        key = block.split(":", 1)[0]
+        rows = {}
+        for m in re.finditer(r"^\| .*?`(\w+)` \| (\S+) \| (\S+) \|$", block, flags=re.M):
+            rows[m.group(1)] = (float(m.group(2)), float(m.group(3)))
+        out[key] = rows
+    return out
+
+
+def verdict_rows(text):
+    """{claim text: ([(verdict, [(proposed, standard), ...]) per case], overall)}."""
+    out = {}
+    for line in text.splitlines():
+        cells = [c.strip() for c in re.split(r"(?<!\\)\|", line)[1:-1]]
+        if len(cells) != 3 + len(paper.CASES) or not cells[-1].startswith("**"):
+            continue
+        per_case = []
+        for c in cells[2:-1]:
+            m = re.match(r"(holds|does not hold|undecided) \((.*)\)$", c)
+            pairs = [tuple(float(x) for x in p.split(" vs ")) for p in m.group(2).split("; ")]
+            per_case.append((m.group(1), pairs))
+        out[cells[0]] = (per_case, cells[-1].strip("*"))
+    return out
+
+
+def close(a, b):
+    """Equal to the report's 4 significant digits."""
+    if math.isnan(a) or math.isnan(b):
+        return math.isnan(a) and math.isnan(b)
+    return a == pytest.approx(b, rel=6e-4, abs=1e-12)
+
+
+def test_writes_every_figure_as_a_non_empty_image(study):
+    import matplotlib.image as mpimg
+
+    expected = {"track.png", "waves.png", "paper_gains.png", "time_scales.png"}
+    for case in paper.CASES:
+        a = -30 if case.course_deg < 0 else 60
+        n = {(-30, "roll"): 3, (-30, "yaw"): 4, (60, "roll"): 5, (60, "yaw"): 6}
+        for what in ("roll", "yaw"):
+            expected.add(f"fig{n[(a, what)]:02d}_{what}_{case.key}.png")
+            expected.add(f"fig{n[(a, what)] + 4:02d}_timescales_{what}_{case.key}.png")
+        expected.add(f"fig{11 if a < 0 else 12}_control_{case.key}.png")
+    assert set(study.figures) == expected
+    for name in study.figures:
+        path = f"{study.out_dir}/{name}"
+        with open(path, "rb") as fh:
+            assert fh.read(8) == PNG, name
+        img = mpimg.imread(path)
+        assert img.shape[0] > 300 and img.shape[1] > 500, name
+        assert float(np.std(img[..., :3])) > 0.01, name  # not a blank canvas
+        assert f"({name})" in open(study.report_path, encoding="utf-8").read()
+
+
+def test_report_numbers_are_the_runs_numbers(study, report):
+    tables = case_tables(report)
+    assert set(tables) == {c.key for c in paper.CASES}
+    for case in paper.CASES:
+        rows = tables[case.key]
+        assert set(rows) == {k for k, _ in paper.TABLE_ROWS}
+        for i, ctl in enumerate(paper.CONTROLLERS):
+            tr = independent_run(case.course_deg, case.plant, ctl)
+            m = tr.metrics()
+            m["max_u_c_r"], m["max_u_c_a"] = np.max(np.abs(tr.fast.u_c), axis=0)
+            m["k1_final"] = tr.k1[-1]
+            turn_end = tr.t[np.argmax(np.abs(np.degrees(tr.yaw_ref) - case.course_deg) <= 1.0)]
+            m["max_roll_turn_deg"] = np.max(np.abs(np.degrees(tr.roll[tr.t <= turn_end])))
+            for key, _ in paper.TABLE_ROWS:
+                assert close(rows[key][i], float(m[key])), (case.key, ctl, key, rows[key][i], m[key])
+
+
+def test_results_json_matches_the_report(study, report):
+    with open(f"{study.out_dir}/results.json", encoding="utf-8") as fh:
+        res = json.load(fh)
+    tables = case_tables(report)
+    for case in paper.CASES:
+        for i, ctl in enumerate(paper.CONTROLLERS):
+            for key, _ in paper.TABLE_ROWS:
+                v = res["metrics"][case.key][ctl][key]
+                assert close(tables[case.key][key][i], float(v))
+    assert res["overall"] == study.overall
+
+
+def test_verdicts_follow_from_the_numbers(study, report):
+    rows = verdict_rows(report)
+    assert set(rows) == {c.text for c in paper.CLAIMS}
+    for claim in paper.CLAIMS:
+        per_case, overall = rows[claim.text]
+        assert len(per_case) == len(paper.CASES)
+        k = 0
+        for (verdict, pairs), case in zip(per_case, paper.CASES):
+            assert len(pairs) == len(claim.metrics)
+            m = study.metrics[case.key]
+            for (a, b), key in zip(pairs, claim.metrics):
+                assert close(a, m["rise_dob"][key]) and close(b, m["state_feedback"][key])
+            nan_inf = lambda x: math.inf if math.isnan(x) else x  # noqa: E731
+            better = all(nan_inf(a) < nan_inf(b) for a, b in pairs)
+            assert verdict == ("holds" if better else "does not hold"), (claim.key, case.key, pairs)
+            k += better
+        expect = "holds" if k == len(paper.CASES) else "does not hold" if k == 0 else f"holds in {k} of {len(paper.CASES)} cases"
+        assert overall == expect
+        if overall != "holds":
+            assert f"**{claim.text}: {overall}.**" in report  # said plainly
+
+
+def test_verdict_rules():
+    c = paper.CLAIMS[0]
+    assert paper.judge(c, {"settling_time_s": 10.0}, {"settling_time_s": math.nan}) is True
+    assert paper.judge(c, {"settling_time_s": math.nan}, {"settling_time_s": 10.0}) is False
+    assert paper.judge(c, {"settling_time_s": math.nan}, {"settling_time_s": math.nan}) is None
+    assert paper.judge(c, {"settling_time_s": 10.0}, {"settling_time_s": 10.0}) is False
+    amp = next(x for x in paper.CLAIMS if x.key == "amplitude")
+    assert paper.judge(amp, {"max_u_c_r": 1, "max_u_c_a": 3}, {"max_u_c_r": 2, "max_u_c_a": 2}) is False
+    assert paper.overall([True, True]) == "holds"
+    assert paper.overall([False, None]) == "does not hold"
+    assert paper.overall([True, False, None, True]) == "holds in 2 of 4 cases"
+
+
+def test_paper_gains_diverge_and_the_report_says_when(study, report):
+    for key, course, sea in (("course-30_sea", -30, True), ("course+60_sea", 60, True), ("course+60_calm", 60, False)):
+        tr = fshv.Simulator(gains=fshv.Gains.paper()).run(course, 60.0, sea=paper_sea(1) if sea else None)
+        assert tr.diverged and tr.diverged_at < 60
+        m = re.search(rf"^\| {re.escape(key)} \| True \| (\S+) \| (.+) \|$", report, flags=re.M)
+        assert m, key
+        assert float(m.group(1)) == pytest.approx(tr.diverged_at, abs=1e-9)
+        assert m.group(2) == tr.diverged_reason
+    assert "paper_gains.png" in study.figures
+
+
+def test_time_scales_in_the_report(study, report):
+    for name, gains in (("default", fshv.Gains()), ("paper", fshv.Gains.paper())):
+        ts = time_scales(gains)
+        assert study.time_scales[name]["separation"] == ts["separation"]
+        assert ts["separation"] < 10
+        assert f"> **Warning ({name} gains):** time scales poorly separated" in report
+    line = next(x for x in report.splitlines() if x.startswith("| separation min"))
+    d, p = (time_scales(g)["separation"] for g in (fshv.Gains(), fshv.Gains.paper()))
+    assert line.endswith(f"| {paper.fmt(d)} | {paper.fmt(p)} |")
+    eps_line = next(x for x in report.splitlines() if x.startswith("| ε* of Theorem 5"))
+    assert paper.fmt(time_scales(fshv.Gains())["eps_star"]) in eps_line and "not Hurwitz" in eps_line
+
+
+def test_servo_lag_is_the_fast_loop_delay(study):
+    g = fshv.Gains()
+    for case in paper.CASES:
+        for i, s in enumerate(paper.SURFACES):
+            assert study.servo_lag_s[case.key][s] == pytest.approx(g.c2[i] * g.eps / g.c1[i], abs=2e-3)
+
+
+def test_sea_components_carry_the_spectrum(study):
+    sc = paper.sea_check(study.sea)
+    assert sc["hs_components"] == pytest.approx(1.5, rel=1e-12)
+    assert sc["hs_spectrum"] == pytest.approx(1.5, rel=1e-3)
+    peak = slice(10, 40)  # away from the open-ended first and last bands
+    np.testing.assert_allclose(sc["density"][peak], sc["s_at_omega"][peak], rtol=0.05)
+
+
+def test_runs_in_well_under_a_minute(study):
+    assert study.timings["total_s"] < 60
+    assert not any(tr.diverged for tr in study.runs.values())
+
+
+def test_nothing_is_hard_coded(tmp_path, study):
+    other = paper.reproduce(str(tmp_path), duration=40.0, seed=2, figures=False)
+    assert other.figures == []
+    with open(other.report_path, encoding="utf-8") as fh:
+        tables = case_tables(fh.read())
+    case = paper.CASES[-1]
+    tr = independent_run(case.course_deg, case.plant, "rise_dob", duration=40.0, seed=2)
+    assert close(tables[case.key]["rms_roll_deg"][0], tr.metrics()["rms_roll_deg"])
+    assert tables[case.key]["rms_roll_deg"][0] != case_tables(open(study.report_path).read())[case.key]["rms_roll_deg"][0]
+
+
+def test_cli_paper_with_progress_bar(tmp_path, capsys):
+    assert main(["paper", "--out", str(tmp_path), "--duration", "30"]) == 0
+    cap = capsys.readouterr()
+    assert "100% " in cap.err and "[" + "#" * 30 + "]" in cap.err
+    assert "report:" in cap.out and "lower control amplitude" in cap.out
+    assert (tmp_path / "report.md").stat().st_size > 1000
+    assert main(["paper", "--out", str(tmp_path / "x"), "--duration", "-1"]) == 2
