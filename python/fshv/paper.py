@@ -755,6 +755,12 @@ def write_report(study: Study) -> str:
         if o != "holds":
             bad = [c.key for c in CASES if study.verdicts[claim.key][c.key] is not True]
             L.append(f"- **{claim.text}: {o}.** Not here in: {', '.join(bad)}.")
+    ref = ", ".join(f"{c.course_deg:g}°: {fmt(study.metrics[c.key]['rise_dob']['turn_end_s'])} s" for c in CASES if c.plant == "nominal")
+    L.append(
+        "- Both controllers follow the same smooth reference ψ_d (MODEL.md §7, not in the paper), which itself comes "
+        f"within 1° of the command at {ref}: settling times cannot be much shorter than that, so "
+        "the convergence claim is about who follows ψ_d more closely."
+    )
     unsettled = [
         f"{case.key}/{ctl}"
         for case in CASES
