@@ -255,3 +255,11 @@ def test_ctrl_c_stops_a_long_run_promptly():
     assert p.returncode == 3, out
     assert out.startswith("interrupted"), out
     assert waited < 1.0, f"took {waited:.2f} s to stop"
+
+
+@FAST
+@given(g=st.one_of(nasty, st.just(fshv.Gains())), v=st.one_of(nasty, st.just(fshv.Vessel())), k1=st.one_of(st.none(), nasty))
+def test_time_scales_arguments(g, v, k1):
+    r = only_allowed(fshv.analysis.time_scales, g, v, None, k1=k1)
+    if r is not None:
+        assert np.all(np.isfinite(r["fast_poles"]))

@@ -214,6 +214,14 @@ def _eps_star_paper(gains: Gains) -> Dict[str, float]:
     return {"eps_star": w1 * w2 / (w1 * gamma + b1 * b2), "omega1": w1, "omega2": w2, "beta1": b1, "beta2": b2, "gamma": gamma}
 
 
+def _param(obj: Any, cls: type, name: str, default: Any = None) -> Any:
+    if obj is None:
+        return default if default is not None else cls()
+    if not isinstance(obj, cls):
+        raise TypeError(f"{name} must be a fshv.{cls.__name__} or None, got {type(obj).__name__}")
+    return obj
+
+
 def time_scales(
     gains: Optional[Gains] = None,
     vessel: Optional[Vessel] = None,
@@ -244,12 +252,19 @@ def time_scales(
 
     The derivation and every assumption are in this module's docstring.
     """
-    gains = gains if gains is not None else Gains()
-    vessel = vessel if vessel is not None else Vessel()
-    servo = servo if servo is not None else Servo()
-    plant_vessel = plant_vessel if plant_vessel is not None else vessel
-    plant_servo = plant_servo if plant_servo is not None else servo
-    k1v = gains.k1_0 if k1 is None else float(k1)
+    gains = _param(gains, Gains, "gains")
+    vessel = _param(vessel, Vessel, "vessel")
+    servo = _param(servo, Servo, "servo")
+    plant_vessel = _param(plant_vessel, Vessel, "plant_vessel", vessel)
+    plant_servo = _param(plant_servo, Servo, "plant_servo", servo)
+    if k1 is None:
+        k1v = gains.k1_0
+    else:
+        if isinstance(k1, bool) or not isinstance(k1, (int, float, np.integer, np.floating)):
+            raise TypeError(f"k1 must be a real number, got {k1!r}")
+        k1v = float(k1)
+        if not (math.isfinite(k1v) and k1v >= 0.0):
+            raise ValueError(f"invalid k1 = {k1v}: must be finite and >= 0")
 
     fast = np.concatenate(
         [np.linalg.eigvals(np.array([[0.0, 1.0], [-gains.c1[i], -gains.c2[i]]])) / gains.eps for i in range(2)]
