@@ -1,1 +1,60 @@
-fn main(){}
+//! Criterion benchmarks of the engine (`cargo bench -p fshv-core --bench sim`):
+//!
+//! - `wave_moment/50`: one evaluation of τ_w with 50 components (four per slow tick);
+//! - `tick/50_components`: one slow tick of MODEL.md §9 (controllers, 20 servo substeps,
+//!   vessel RK4 with the waves at every stage), RISE + DOB, Hs = 1.5 m;
+//! - `run_60s/50_components`: a whole 60 s, 60° course change in that sea, metrics only.
+use criterion::{criterion_group, criterion_main, Criterion};
+use fshv_core::model::VesselModel;
+use fshv_core::sea::{Components, Spectrum, WaveField};
+use fshv_core::sim::{Engine, RunOptions, SimConfig, Simulator};
+use std::hint::black_box;
+
+fn sea() -> Components {
+    Components::equal_energy(Spectrum::Ittc, 1.5, 50, 30f64.to_radians(), 1, true).unwrap()
+}
+
+fn options(duration: f64) -> RunOptions {
+    RunOptions { course: 60f64.to_radians(), duration, decimate: 0, ..Default::default() }
+}
+
+fn benches(c: &mut Criterion) {
+    let cfg = SimConfig::default();
+    let sim = Simulator::new(cfg).unwrap();
+    let sea = sea();
+    let plant = VesselModel::new(cfg.plant_vessel).unwrap();
+    let field = WaveField::new(&sea, &cfg.wave_geometry, &plant).unwrap();
+
+    let mut k = 0u64;
+    c.bench_function("wave_moment/50", |b| {
+        b.iter(|| {
+            // a state along a turn, so nothing is loop-invariant
+            k += 1;
+            let t = (k % 6000) as f64 * 0.01;
+            black_box(field.moment(black_box(t), 23.15 * t, 0.3 * t, 0.01 * t))
+        })
+    });
+
+    // One tick: the engine restarts every 60 s so that states and times stay typical.
+    let o = options(60.0);
+    let mut eng = Engine::new(&sim, &field, &o).unwrap();
+    let mut n = 0;
+    c.bench_function("tick/50_components", |b| {
+        b.iter(|| {
+            if n == 6000 {
+                eng = Engine::new(&sim, &field, &o).unwrap();
+                n = 0;
+            }
+            n += 1;
+            black_box(eng.tick(false, None).is_ok())
+        })
+    });
+
+    let mut g = c.benchmark_group("run_60s");
+    g.sample_size(20);
+    g.bench_function("50_components", |b| b.iter(|| black_box(sim.run(&o, black_box(&sea)).unwrap().metrics)));
+    g.finish();
+}
+
+criterion_group!(sim, benches);
+criterion_main!(sim);
