@@ -1,6 +1,8 @@
 //! Criterion benchmarks of the engine (`cargo bench -p fshv-core --bench sim`):
 //!
-//! - `wave_moment/50`: one evaluation of τ_w with 50 components (four per slow tick);
+//! - `wave_moment/50`: one evaluation of τ_w with 50 components (four per slow tick),
+//!   and `wave_moment/50_reference`, the same by MODEL.md §8's formula with std sin/cos
+//!   (the code before the vectorised path: its before/after);
 //! - `tick/50_components`: one slow tick of MODEL.md §9 (controllers, 20 servo substeps,
 //!   vessel RK4 with the waves at every stage), RISE + DOB, Hs = 1.5 m;
 //! - `run_60s/50_components`: a whole 60 s, 60° course change in that sea, metrics only.
@@ -25,15 +27,18 @@ fn benches(c: &mut Criterion) {
     let plant = VesselModel::new(cfg.plant_vessel).unwrap();
     let field = WaveField::new(&sea, &cfg.wave_geometry, &plant).unwrap();
 
-    let mut k = 0u64;
-    c.bench_function("wave_moment/50", |b| {
-        b.iter(|| {
-            // a state along a turn, so nothing is loop-invariant
-            k += 1;
-            let t = (k % 6000) as f64 * 0.01;
-            black_box(field.moment(black_box(t), 23.15 * t, 0.3 * t, 0.01 * t))
-        })
-    });
+    let reference = field.clone().with_reference_formula();
+    for (name, f) in [("wave_moment/50", &field), ("wave_moment/50_reference", &reference)] {
+        let mut k = 0u64;
+        c.bench_function(name, |b| {
+            b.iter(|| {
+                // a state along a turn, so nothing is loop-invariant
+                k += 1;
+                let t = (k % 6000) as f64 * 0.01;
+                black_box(f.moment(black_box(t), 23.15 * t, 0.3 * t, 0.01 * t))
+            })
+        });
+    }
 
     // One tick: the engine restarts every 60 s so that states and times stay typical.
     let o = options(60.0);

@@ -289,10 +289,82 @@ fn numeric_medians(spectrum: &Spectrum, hs: f64, n: usize) -> Vec<f64> {
     out
 }
 
+/// Components per block of the vectorised wave loop (arrays are padded with inert
+/// components to a multiple of it).
+const LANES: usize = 4;
+
+/// Components per pass of the vectorised loops (a multiple of [`LANES`]; stack buffers).
+const CHUNK: usize = 64;
+
+/// Largest |argument| of the polynomial sine/cosine; beyond it (or for NaN) a block
+/// falls back to `std` (≈ 19 h of a straight run at 23 m/s for k ≈ 1.2 rad/m).
+const TRIG_LIMIT: f64 = 1.0e6;
+
+/// sin and cos without `std`'s branches, so that LLVM vectorises the loop over
+/// components: Cody–Waite reduction by π/2 in three exact parts (fdlibm's 33+33+53-bit
+/// split: n·P1 and n·P2 are exact for |n| < 2^20), fdlibm's kernel polynomials on
+/// [−π/4, π/4] (< 1 ulp there), and the quadrant chosen by bit operations.
+/// Accurate to a few ulp for |x| ≤ [`TRIG_LIMIT`]; `cos(x)` is the sine of quadrant + 1.
+mod trig {
+    const INV_PIO2: f64 = f64::from_bits(0x3FE4_5F30_6DC9_C883); // 2/π
+    const P1: f64 = f64::from_bits(0x3FF9_21FB_5440_0000); // first 33 bits of π/2
+    const P2: f64 = f64::from_bits(0x3DD0_B461_1A60_0000); // next 33 bits
+    const P3: f64 = f64::from_bits(0x3BA3_198A_2E03_7073); // π/2 − P1 − P2
+    const TOINT: f64 = 6_755_399_441_055_744.0; // 1.5 · 2^52: adding it rounds to an integer
+    const S: [f64; 6] = [
+        -1.666_666_666_666_663_243_48e-01,
+        8.333_333_333_322_489_461_24e-03,
+        -1.984_126_982_985_794_931_34e-04,
+        2.755_731_370_707_006_767_89e-06,
+        -2.505_076_025_340_686_341_95e-08,
+        1.589_690_995_211_550_102_21e-10,
+    ];
+    const C: [f64; 6] = [
+        4.166_666_666_666_660_190_37e-02,
+        -1.388_888_888_887_410_957_49e-03,
+        2.480_158_728_947_672_941_78e-05,
+        -2.755_731_435_139_066_330_35e-07,
+        2.087_572_321_298_174_827_90e-09,
+        -1.135_964_755_778_819_482_65e-11,
+    ];
+
+    /// sin(x + shift·π/2), shift ∈ {0, 1}, for |x| ≤ TRIG_LIMIT.
+    #[inline(always)]
+    pub(super) fn sin_quadrant(x: f64, shift: u64) -> f64 {
+        let t = x * INV_PIO2 + TOINT;
+        let q = t.to_bits().wrapping_add(shift); // low bits: n + shift (mod 4)
+        let n = t - TOINT;
+        let r = ((x - n * P1) - n * P2) - n * P3;
+        let z = r * r;
+        let sr = S[1] + z * (S[2] + z * (S[3] + z * (S[4] + z * S[5])));
+        let sin_r = r + z * r * (S[0] + z * sr);
+        let cr = z * (C[0] + z * (C[1] + z * (C[2] + z * (C[3] + z * (C[4] + z * C[5])))));
+        let cos_r = 1.0 - (0.5 * z - z * cr);
+        // quadrant 1, 3: ±cos r; quadrant 2, 3: negated
+        let odd = 0u64.wrapping_sub(q & 1);
+        let bits = (sin_r.to_bits() & !odd) | (cos_r.to_bits() & odd);
+        f64::from_bits(bits ^ ((q & 2) << 62))
+    }
+
+    /// sin x for |x| ≤ TRIG_LIMIT.
+    #[inline(always)]
+    pub(super) fn sin(x: f64) -> f64 {
+        sin_quadrant(x, 0)
+    }
+
+    /// cos x for |x| ≤ TRIG_LIMIT.
+    #[inline(always)]
+    pub(super) fn cos(x: f64) -> f64 {
+        sin_quadrant(x, 1)
+    }
+}
+
 /// Components prepared for fast evaluation of the wave incidences at the vessel
-/// (per-component constants hoisted out of the time loop).
+/// (per-component constants hoisted out of the time loop, structure of arrays padded to
+/// a multiple of [`LANES`] with inert components of zero gain).
 #[derive(Debug, Clone, Default)]
 pub struct WaveField {
+    n: usize,
     k: Vec<f64>,
     omega: Vec<f64>,
     phase: Vec<f64>,
@@ -302,6 +374,7 @@ pub struct WaveField {
     gain_a: Vec<f64>, // κ_A a ω e^{−k d_f} / u0
     ky: Vec<f64>,     // k y_f
     b: nalgebra::Matrix2<f64>,
+    reference: bool,
 }
 
 impl WaveField {
@@ -310,7 +383,7 @@ impl WaveField {
         geo.validate()?;
         let u0 = plant.p.u0;
         let n = c.len();
-        let mut f = WaveField { b: *plant.b(), ..Default::default() };
+        let mut f = WaveField { n, b: *plant.b(), ..Default::default() };
         for j in 0..n {
             let (w, a, mu) = (c.omega[j], c.amplitude[j], c.direction[j]);
             let k = w * w / GRAVITY;
@@ -323,17 +396,86 @@ impl WaveField {
             f.gain_a.push(geo.kappa_a * a * w * (-k * geo.d_f).exp() / u0);
             f.ky.push(k * geo.y_f);
         }
+        let padded = n.div_ceil(LANES) * LANES;
+        for v in [&mut f.k, &mut f.omega, &mut f.phase, &mut f.cos_mu, &mut f.sin_mu, &mut f.gain_r, &mut f.gain_a, &mut f.ky] {
+            v.resize(padded, 0.0); // θ = 0, s = 0, zero gains: adds exactly 0
+        }
         Ok(f)
     }
 
+    /// The same field evaluated by [`WaveField::incidence_reference`] (std sin/cos, one
+    /// component after the other): for tests and benchmarks of the fast path.
+    pub fn with_reference_formula(mut self) -> Self {
+        self.reference = true;
+        self
+    }
+
     /// [κ_R α_R, κ_A α_A] at time `t` (s), position (X, Y) (m) and heading ψ (rad).
+    ///
+    /// Blocks of [`LANES`] components with a branch-free sine/cosine that LLVM
+    /// vectorises; within a few 1e-16 of [`WaveField::incidence_reference`] relative to
+    /// Σ|terms| (a block whose phases exceed 1e6 rad uses `std`).
     #[inline]
     pub fn incidence(&self, t: f64, x: f64, y: f64, psi: f64) -> Vector2<f64> {
+        if self.reference {
+            return self.incidence_reference(t, x, y, psi);
+        }
+        let (sp, cp) = psi.sin_cos();
+        let (mut ar, mut aa) = ([0.0; LANES], [0.0; LANES]);
+        let mut theta = [0.0; CHUNK];
+        let mut s = [0.0; CHUNK];
+        let mut arg = [0.0; CHUNK];
+        let mut ct = [0.0; CHUNK];
+        let mut sn = [0.0; CHUNK];
+        let len = self.k.len();
+        let mut start = 0;
+        while start < len {
+            let end = (start + CHUNK).min(len);
+            let m = end - start;
+            let (k, w, ph) = (&self.k[start..end], &self.omega[start..end], &self.phase[start..end]);
+            let (cm, sm, ky) = (&self.cos_mu[start..end], &self.sin_mu[start..end], &self.ky[start..end]);
+            let (gr, ga) = (&self.gain_r[start..end], &self.gain_a[start..end]);
+            let (theta, s, arg, ct, sn) = (&mut theta[..m], &mut s[..m], &mut arg[..m], &mut ct[..m], &mut sn[..m]);
+            for j in 0..m {
+                theta[j] = k[j] * (x * cm[j] + y * sm[j]) - w[j] * t + ph[j];
+                // sin(μ − ψ) = sin μ cos ψ − cos μ sin ψ
+                s[j] = sm[j] * cp - cm[j] * sp;
+                arg[j] = ky[j] * s[j];
+            }
+            let mut outside = 0u64;
+            for j in 0..m {
+                outside |= u64::from(!(theta[j].abs() <= TRIG_LIMIT)) | u64::from(!(arg[j].abs() <= TRIG_LIMIT));
+            }
+            if outside == 0 {
+                for j in 0..m {
+                    ct[j] = trig::cos(theta[j]);
+                    sn[j] = trig::sin(arg[j]);
+                }
+            } else {
+                for j in 0..m {
+                    ct[j] = theta[j].cos();
+                    sn[j] = arg[j].sin();
+                }
+            }
+            for j in (0..m).step_by(LANES) {
+                for l in 0..LANES {
+                    ar[l] += gr[j + l] * ct[j + l] * s[j + l];
+                    aa[l] += ga[j + l] * ct[j + l] * sn[j + l];
+                }
+            }
+            start = end;
+        }
+        let sum = |a: [f64; LANES]| (a[0] + a[2]) + (a[1] + a[3]);
+        Vector2::new(sum(ar), sum(aa))
+    }
+
+    /// MODEL.md §8's sums as written, component by component with `std`'s sin/cos: the
+    /// reference the fast [`WaveField::incidence`] is tested against.
+    pub fn incidence_reference(&self, t: f64, x: f64, y: f64, psi: f64) -> Vector2<f64> {
         let (sp, cp) = psi.sin_cos();
         let (mut ar, mut aa) = (0.0, 0.0);
-        for j in 0..self.k.len() {
+        for j in 0..self.n {
             let theta = self.k[j] * (x * self.cos_mu[j] + y * self.sin_mu[j]) - self.omega[j] * t + self.phase[j];
-            // sin(μ − ψ) = sin μ cos ψ − cos μ sin ψ
             let s = self.sin_mu[j] * cp - self.cos_mu[j] * sp;
             let ct = theta.cos();
             ar += self.gain_r[j] * ct * s;
@@ -342,13 +484,35 @@ impl WaveField {
         Vector2::new(ar, aa)
     }
 
+    /// Σ_j |terms| of the two sums at a state: the scale their rounding is relative to.
+    pub fn incidence_scale(&self, psi: f64) -> Vector2<f64> {
+        let (sp, cp) = psi.sin_cos();
+        let (mut ar, mut aa) = (0.0, 0.0);
+        for j in 0..self.n {
+            let s = self.sin_mu[j] * cp - self.cos_mu[j] * sp;
+            ar += (self.gain_r[j] * s).abs();
+            aa += (self.gain_a[j] * (self.ky[j] * s).sin()).abs();
+        }
+        Vector2::new(ar, aa)
+    }
+
     /// Wave moment τ_w = B [κ_R α_R, κ_A α_A] (roll, yaw), N·m.
     #[inline]
     pub fn moment(&self, t: f64, x: f64, y: f64, psi: f64) -> Vector2<f64> {
-        if self.k.is_empty() {
+        if self.n == 0 {
             return Vector2::zeros();
         }
         self.b * self.incidence(t, x, y, psi)
+    }
+
+    /// Number of components.
+    pub fn len(&self) -> usize {
+        self.n
+    }
+
+    /// No components (calm water).
+    pub fn is_empty(&self) -> bool {
+        self.n == 0
     }
 }
 
@@ -421,6 +585,82 @@ mod tests {
         }
         let expect = plant.b() * Vector2::new(1.5 * ar, 2.0 * aa);
         assert!((f.moment(t, x, y, psi) - expect).norm() < 1e-12 * expect.norm());
+    }
+
+    #[test]
+    fn polynomial_sin_cos_match_std() {
+        let mut rng = ChaCha8Rng::seed_from_u64(42);
+        let mut worst: f64 = 0.0;
+        for i in 0..400_000 {
+            // |x| from 1e-6 up to the limit, both signs, plus the quadrant boundaries
+            let mag = 10f64.powf(rng.random::<f64>() * 12.0 - 6.0).min(TRIG_LIMIT);
+            let x = if i % 2 == 0 { mag } else { -mag };
+            let x = if i % 7 == 0 { (x * 2.0 / core::f64::consts::PI).round() * core::f64::consts::FRAC_PI_2 } else { x };
+            for (fast, exact) in [(trig::sin(x), x.sin()), (trig::cos(x), x.cos())] {
+                worst = worst.max((fast - exact).abs());
+            }
+        }
+        assert!(worst <= 4e-16, "worst absolute deviation {worst:e}");
+        assert_eq!(trig::sin(0.0), 0.0);
+        assert_eq!(trig::cos(0.0), 1.0);
+    }
+
+    /// Relative deviation of the fast incidences from the reference formula: against
+    /// Σ|terms| (what the sums' own rounding is relative to) and against the values.
+    fn deviation(f: &WaveField, t: f64, x: f64, y: f64, psi: f64) -> (f64, f64) {
+        let (fast, slow, scale) = (f.incidence(t, x, y, psi), f.incidence_reference(t, x, y, psi), f.incidence_scale(psi));
+        let mut out = (0.0f64, 0.0f64);
+        for i in 0..2 {
+            let d = (fast[i] - slow[i]).abs();
+            if scale[i] > 0.0 {
+                out.0 = out.0.max(d / scale[i]);
+            }
+            if slow[i].abs() > 1e-3 * scale[i] {
+                out.1 = out.1.max(d / slow[i].abs());
+            }
+        }
+        out
+    }
+
+    #[test]
+    fn fast_incidence_matches_the_formula_to_1e_12() {
+        let plant = VesselModel::new(Vessel::TABLE1).unwrap();
+        let geo = WaveGeometry::DEFAULT;
+        let mut rng = ChaCha8Rng::seed_from_u64(9);
+        let (mut of_scale, mut of_value) = (0.0f64, 0.0f64);
+        for (n, spread) in [(1usize, 0.0), (3, 0.0), (50, 0.0), (50, 1.0), (777, 3.0)] {
+            let mut c = Components::equal_energy(Spectrum::Ittc, 2.5, n, 0.4, n as u64, true).unwrap();
+            for d in c.direction.iter_mut() {
+                *d += spread * (rng.random::<f64>() - 0.5); // short-crested: one μ per component
+            }
+            let f = WaveField::new(&c, &geo, &plant).unwrap();
+            for _ in 0..2000 {
+                let t = rng.random::<f64>() * 3600.0;
+                let (x, y) = (23.15 * t * (rng.random::<f64>() * 2.0 - 1.0), 23.15 * t * (rng.random::<f64>() * 2.0 - 1.0));
+                let psi = (rng.random::<f64>() - 0.5) * 20.0;
+                let (a, b) = deviation(&f, t, x, y, psi);
+                of_scale = of_scale.max(a);
+                of_value = of_value.max(b);
+            }
+        }
+        println!("fast vs reference incidence: max {of_scale:.2e} of sum|terms|, {of_value:.2e} of the value");
+        assert!(of_scale <= 1e-13, "{of_scale:e}");
+        assert!(of_value <= 1e-12, "{of_value:e}");
+    }
+
+    #[test]
+    fn phases_beyond_the_polynomial_range_use_std() {
+        let c = Components::equal_energy(Spectrum::Ittc, 1.5, 6, 0.0, 2, true).unwrap();
+        let f = WaveField::new(&c, &WaveGeometry::DEFAULT, &VesselModel::new(Vessel::TABLE1).unwrap()).unwrap();
+        // X = 3e6 m: θ ≈ k X > 1e6 for most components
+        let (t, x, psi) = (1.3e5, 3.0e6, 0.3);
+        let (a, _) = deviation(&f, t, x, 0.0, psi);
+        assert!(a <= 1e-15, "{a:e}");
+        let nan = f.incidence(f64::NAN, 0.0, 0.0, 0.0);
+        assert!(nan[0].is_nan() && nan[1].is_nan());
+        assert_eq!(f.len(), 6);
+        let r = f.clone().with_reference_formula();
+        assert_eq!(r.incidence(t, x, 0.0, psi), f.incidence_reference(t, x, 0.0, psi));
     }
 
     #[test]

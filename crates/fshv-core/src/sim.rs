@@ -387,9 +387,14 @@ impl Simulator {
 
     /// Runs the closed loop in the sea `sea` (empty: calm water).
     pub fn run(&self, o: &RunOptions, sea: &Components) -> Result<Log> {
-        let n = self.check_options(o)?;
         let field = WaveField::new(sea, &self.cfg.wave_geometry, &self.plant)?;
-        let mut eng = Engine::new(self, &field, o)?;
+        self.run_in(o, &field)
+    }
+
+    /// Runs the closed loop in a prepared wave field (of this plant).
+    pub(crate) fn run_in(&self, o: &RunOptions, field: &WaveField) -> Result<Log> {
+        let n = self.check_options(o)?;
+        let mut eng = Engine::new(self, field, o)?;
         let cap = if o.decimate > 0 { n / o.decimate + 1 } else { 0 };
         let mut log = Log::with_capacity(cap);
         if o.fast_log {
@@ -832,6 +837,30 @@ mod tests {
         println!("multi-rate vs monolithic RK4: max heading difference {worst:.3e} rad");
         assert!(worst < 1e-6, "{worst}");
         assert!(worst > 0.0, "the two schemes are different schemes");
+    }
+
+    #[test]
+    fn the_fast_wave_path_leaves_a_run_within_1e_12() {
+        // A 60 s turn in Hs = 2.5 m: the vectorised wave sums against MODEL.md §8's
+        // formula with std sin/cos, through the whole closed loop.
+        let sea = Components::equal_energy(Spectrum::Ittc, 2.5, 50, 30f64.to_radians(), 3, true).unwrap();
+        let sim = Simulator::new(SimConfig::default()).unwrap();
+        let field = WaveField::new(&sea, &sim.cfg.wave_geometry, &sim.plant).unwrap();
+        let o = RunOptions { course: 60f64.to_radians(), duration: 60.0, ..Default::default() };
+        let fast = sim.run_in(&o, &field).unwrap();
+        let slow = sim.run_in(&o, &field.with_reference_formula()).unwrap();
+        let rel = |a: &[f64], b: &[f64]| {
+            let scale = b.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+            a.iter().zip(b).fold(0.0f64, |m, (x, y)| m.max((x - y).abs())) / scale
+        };
+        let tau = |l: &Log, i: usize| l.wave_moment.iter().map(|w| w[i]).collect::<Vec<_>>();
+        let (yaw, roll, tau_y) = (rel(&fast.yaw, &slow.yaw), rel(&fast.roll, &slow.roll), rel(&tau(&fast, 1), &tau(&slow, 1)));
+        println!("fast vs reference waves over 60 s: yaw {yaw:.1e}, roll {roll:.1e}, yaw moment {tau_y:.1e} (of column scale)");
+        assert!(yaw < 1e-12 && roll < 1e-12 && tau_y < 1e-12);
+        let (mf, ms) = (fast.metrics.to_array(), slow.metrics.to_array());
+        for (a, b) in mf.iter().zip(&ms) {
+            assert!((a - b).abs() <= 1e-12 * b.abs().max(1e-3), "metric {a} vs {b}");
+        }
     }
 
     #[test]
