@@ -55,6 +55,21 @@ fn benches(c: &mut Criterion) {
         })
     });
 
+    // The same tick in calm water: what the rest of the scheme costs.
+    let calm = WaveField::new(&Components::default(), &cfg.wave_geometry, &plant).unwrap();
+    let mut eng = Engine::new(&sim, &calm, &o).unwrap();
+    let mut n = 0;
+    c.bench_function("tick/calm", |b| {
+        b.iter(|| {
+            if n == 6000 {
+                eng = Engine::new(&sim, &calm, &o).unwrap();
+                n = 0;
+            }
+            n += 1;
+            black_box(eng.tick(false, None).is_ok())
+        })
+    });
+
     let mut g = c.benchmark_group("run_60s");
     g.sample_size(20);
     g.bench_function("50_components", |b| b.iter(|| black_box(sim.run(&o, black_box(&sea)).unwrap().metrics)));

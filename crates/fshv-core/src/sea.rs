@@ -294,68 +294,76 @@ fn numeric_medians(spectrum: &Spectrum, hs: f64, n: usize) -> Vec<f64> {
 const LANES: usize = 4;
 
 /// Components per pass of the vectorised loops (a multiple of [`LANES`]; stack buffers).
-const CHUNK: usize = 64;
+const CHUNK: usize = 8;
 
 /// Largest |argument| of the polynomial sine/cosine; beyond it (or for NaN) a block
 /// falls back to `std` (≈ 19 h of a straight run at 23 m/s for k ≈ 1.2 rad/m).
 const TRIG_LIMIT: f64 = 1.0e6;
 
-/// sin and cos without `std`'s branches, so that LLVM vectorises the loop over
-/// components: Cody–Waite reduction by π/2 in three exact parts (fdlibm's 33+33+53-bit
-/// split: n·P1 and n·P2 are exact for |n| < 2^20), fdlibm's kernel polynomials on
-/// [−π/4, π/4] (< 1 ulp there), and the quadrant chosen by bit operations.
-/// Accurate to a few ulp for |x| ≤ [`TRIG_LIMIT`]; `cos(x)` is the sine of quadrant + 1.
+/// sin and cos without `std`'s branches, so that LLVM vectorises the loops over
+/// components: Cody–Waite reduction by π in three parts (fdlibm's 33+33+53-bit split of
+/// π/2, doubled; n·P1 and n·P2 are exact for |n| < 2^20), so r ∈ [−π/2, π/2] and
+/// sin x = (−1)^n sin r, cos x = (−1)^n cos r, the sign set by a bit operation; then
+/// Taylor polynomials on [−π/2, π/2], truncated below 2e-17 (one polynomial per call, no
+/// quadrant selection). Within 4e-16 of `std` for |x| ≤ [`TRIG_LIMIT`].
 mod trig {
-    const INV_PIO2: f64 = f64::from_bits(0x3FE4_5F30_6DC9_C883); // 2/π
-    const P1: f64 = f64::from_bits(0x3FF9_21FB_5440_0000); // first 33 bits of π/2
-    const P2: f64 = f64::from_bits(0x3DD0_B461_1A60_0000); // next 33 bits
-    const P3: f64 = f64::from_bits(0x3BA3_198A_2E03_7073); // π/2 − P1 − P2
+    const INV_PI: f64 = f64::from_bits(0x3FD4_5F30_6DC9_C883); // 1/π
+    const P1: f64 = f64::from_bits(0x4009_21FB_5440_0000); // first 33 bits of π
+    const P2: f64 = f64::from_bits(0x3DE0_B461_1A60_0000); // next 33 bits
+    const P3: f64 = f64::from_bits(0x3BB3_198A_2E03_7073); // π − P1 − P2
     const TOINT: f64 = 6_755_399_441_055_744.0; // 1.5 · 2^52: adding it rounds to an integer
-    const S: [f64; 6] = [
-        -1.666_666_666_666_663_243_48e-01,
-        8.333_333_333_322_489_461_24e-03,
-        -1.984_126_982_985_794_931_34e-04,
-        2.755_731_370_707_006_767_89e-06,
-        -2.505_076_025_340_686_341_95e-08,
-        1.589_690_995_211_550_102_21e-10,
+    /// (−1)^k / (2k+1)!, k = 1..10: the next term is below 1.2e-18 at π/2.
+    const S: [f64; 10] = [
+        -1.0 / 6.0,
+        1.0 / 120.0,
+        -1.0 / 5040.0,
+        1.0 / 362_880.0,
+        -1.0 / 39_916_800.0,
+        1.0 / 6_227_020_800.0,
+        -1.0 / 1_307_674_368_000.0,
+        1.0 / 355_687_428_096_000.0,
+        -1.0 / 121_645_100_408_832_000.0,
+        1.0 / 51_090_942_171_709_440_000.0,
     ];
-    const C: [f64; 6] = [
-        4.166_666_666_666_660_190_37e-02,
-        -1.388_888_888_887_410_957_49e-03,
-        2.480_158_728_947_672_941_78e-05,
-        -2.755_731_435_139_066_330_35e-07,
-        2.087_572_321_298_174_827_90e-09,
-        -1.135_964_755_778_819_482_65e-11,
+    /// (−1)^k / (2k)!, k = 1..10: the next term is below 1.8e-17 at π/2.
+    const C: [f64; 10] = [
+        -1.0 / 2.0,
+        1.0 / 24.0,
+        -1.0 / 720.0,
+        1.0 / 40_320.0,
+        -1.0 / 3_628_800.0,
+        1.0 / 479_001_600.0,
+        -1.0 / 87_178_291_200.0,
+        1.0 / 20_922_789_888_000.0,
+        -1.0 / 6_402_373_705_728_000.0,
+        1.0 / 2_432_902_008_176_640_000.0,
     ];
 
-    /// sin(x + shift·π/2), shift ∈ {0, 1}, for |x| ≤ TRIG_LIMIT.
+    /// (r, sign bit of (−1)^n) with x = r + nπ, |r| ≤ π/2 (for |x| ≤ TRIG_LIMIT).
     #[inline(always)]
-    pub(super) fn sin_quadrant(x: f64, shift: u64) -> f64 {
-        let t = x * INV_PIO2 + TOINT;
-        let q = t.to_bits().wrapping_add(shift); // low bits: n + shift (mod 4)
+    fn reduce(x: f64) -> (f64, u64) {
+        let t = x * INV_PI + TOINT;
         let n = t - TOINT;
         let r = ((x - n * P1) - n * P2) - n * P3;
-        let z = r * r;
-        let sr = S[1] + z * (S[2] + z * (S[3] + z * (S[4] + z * S[5])));
-        let sin_r = r + z * r * (S[0] + z * sr);
-        let cr = z * (C[0] + z * (C[1] + z * (C[2] + z * (C[3] + z * (C[4] + z * C[5])))));
-        let cos_r = 1.0 - (0.5 * z - z * cr);
-        // quadrant 1, 3: ±cos r; quadrant 2, 3: negated
-        let odd = 0u64.wrapping_sub(q & 1);
-        let bits = (sin_r.to_bits() & !odd) | (cos_r.to_bits() & odd);
-        f64::from_bits(bits ^ ((q & 2) << 62))
+        (r, t.to_bits() << 63) // lowest mantissa bit of t: n mod 2
     }
 
     /// sin x for |x| ≤ TRIG_LIMIT.
     #[inline(always)]
     pub(super) fn sin(x: f64) -> f64 {
-        sin_quadrant(x, 0)
+        let (r, sign) = reduce(x);
+        let z = r * r;
+        let p = S[0] + z * (S[1] + z * (S[2] + z * (S[3] + z * (S[4] + z * (S[5] + z * (S[6] + z * (S[7] + z * (S[8] + z * S[9]))))))));
+        f64::from_bits((r + r * z * p).to_bits() ^ sign)
     }
 
     /// cos x for |x| ≤ TRIG_LIMIT.
     #[inline(always)]
     pub(super) fn cos(x: f64) -> f64 {
-        sin_quadrant(x, 1)
+        let (r, sign) = reduce(x);
+        let z = r * r;
+        let p = C[0] + z * (C[1] + z * (C[2] + z * (C[3] + z * (C[4] + z * (C[5] + z * (C[6] + z * (C[7] + z * (C[8] + z * C[9]))))))));
+        f64::from_bits((1.0 + z * p).to_bits() ^ sign)
     }
 }
 
