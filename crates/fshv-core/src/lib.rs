@@ -13,6 +13,8 @@
 //!   generic over `f32` and `f64`;
 //! - [`sea`] (std): spectra, equal-energy components and the wave moments (MODEL.md §8);
 //! - [`sim`] (std): the multi-rate scheme of MODEL.md §9 and its logging;
+//! - [`batch`] (std): Monte Carlo batches over drawn sea states and plant uncertainty,
+//!   each run's draws keyed by (seed, run index), in parallel on a local rayon pool;
 //!
 //! Without the default `std` feature the crate is `#![no_std]`: only [`model`] and
 //! [`control`] remain, which is what firmware embeds.
@@ -31,6 +33,8 @@ pub mod sea;
 pub mod sim;
 #[cfg(feature = "std")]
 pub mod metrics;
+#[cfg(feature = "std")]
+pub mod batch;
 
 pub use error::Error;
 pub use real::Real;

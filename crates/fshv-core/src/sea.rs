@@ -157,6 +157,13 @@ pub fn ittc_ab(hs: f64) -> (f64, f64) {
     (8.1e-3 * GRAVITY * GRAVITY, 3.11 / (hs * hs))
 }
 
+/// Peak period of the ITTC spectrum at significant height `hs` (m), s: the JONSWAP
+/// default when no peak period is given (ω_p = (0.8 B)^{1/4}).
+pub fn ittc_peak_period(hs: f64) -> f64 {
+    let (_, b) = ittc_ab(hs.max(1e-9));
+    2.0 * core::f64::consts::PI / (0.8 * b).powf(0.25)
+}
+
 /// Wave components: frequency (rad/s), amplitude (m), phase (rad), direction of travel
 /// (rad, earth frame, from north towards east).
 #[derive(Debug, Clone, PartialEq, Default)]

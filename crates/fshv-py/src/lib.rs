@@ -340,13 +340,7 @@ fn spectrum_of(name: &str, tp: Option<f64>, gamma: f64, hs: f64) -> PyResult<Spe
         "ittc" | "pm" => Ok(Spectrum::Ittc),
         "jonswap" => {
             // Without tp: the ITTC spectrum's peak period for this Hs.
-            let tp = match tp {
-                Some(t) => t,
-                None => {
-                    let (_, b) = fshv_core::sea::ittc_ab(hs.max(1e-9));
-                    2.0 * std::f64::consts::PI / (0.8 * b).powf(0.25)
-                }
-            };
+            let tp = tp.unwrap_or_else(|| fshv_core::sea::ittc_peak_period(hs));
             Ok(Spectrum::Jonswap { tp, gamma })
         }
         other => Err(PyValueError::new_err(format!("spectrum = {other:?} is unknown: use \"ittc\" or \"jonswap\""))),
