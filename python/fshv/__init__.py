@@ -14,6 +14,7 @@ from . import _core, scenarios
 from .params import DEFAULTS, Gains, Servo, Vessel, WaveGeometry
 from .sea import Sea
 from .simulator import METRIC_NAMES, FastLog, Simulator, Trajectory
+from .montecarlo import MonteCarloResult, SeaDistribution, Uncertainty, monte_carlo
 
 __version__ = _core.__version__
 
@@ -27,6 +28,10 @@ __all__ = [
     "Trajectory",
     "FastLog",
     "METRIC_NAMES",
+    "monte_carlo",
+    "MonteCarloResult",
+    "SeaDistribution",
+    "Uncertainty",
     "DEFAULTS",
     "__version__",
 ]

@@ -1,4 +1,5 @@
-"""Command line: ``fshv demo`` (a short study: both controllers, one turn in waves)."""
+"""Command line: ``fshv demo`` (a short study: both controllers, one turn in waves) and
+``fshv montecarlo`` (many runs over drawn seas and plant uncertainty)."""
 from __future__ import annotations
 
 import argparse
@@ -7,6 +8,7 @@ import sys
 import time
 from typing import Dict, List, Optional, Sequence
 
+from . import montecarlo
 from .scenarios import SERVO_DISTURBANCE, perturbed_plant
 from .sea import Sea
 from .simulator import Simulator
@@ -69,10 +71,13 @@ def main(argv: Optional[List[str]] = None) -> int:
     d.add_argument("--duration", type=float, default=60.0, help="simulated time, s")
     d.add_argument("--hs", type=float, default=1.5, help="significant wave height, m")
     d.add_argument("--seed", type=int, default=1, help="wave phase seed")
+    montecarlo.add_cli(sub)
     a = p.parse_args(argv)
     try:
         if a.cmd == "demo":
             return demo(a.out, a.course, a.duration, a.hs, a.seed)
+        if a.cmd == "montecarlo":
+            return montecarlo.run_cli(a)
     except (ValueError, TypeError) as e:
         print(f"fshv: error: {e}", file=sys.stderr)
         return 2

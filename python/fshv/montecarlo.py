@@ -1,0 +1,543 @@
+"""Monte Carlo over sea states and plant uncertainty, at native speed.
+
+:func:`monte_carlo` splits runs ``0..n`` into chunks; each chunk runs in Rust
+(``fshv._core.run_batch``) on a pool of ``workers`` threads with the GIL released, or is
+sent to a :class:`concurrent.futures.Executor` (e.g. ``dask.distributed.Client(...)
+.get_executor()``) as ``(spec, start, stop)``, a plain picklable dict and two integers.
+Run ``i`` draws its sea state, wave phases and plant from its own random stream, keyed by
+``(seed, i)`` alone, so the results are bitwise identical for any ``workers``,
+``chunk_size`` or ``executor``, and the first k runs of an n-run batch are the k-run batch.
+"""
+from __future__ import annotations
+
+import math
+import os
+import sys
+import time
+from typing import Any, Dict, List, Mapping, Optional, Sequence, Tuple, Union
+
+import numpy as np
+
+from . import _core
+from .params import DEFAULTS, Servo, Vessel
+from .sea import Sea
+from .simulator import METRIC_NAMES, Simulator, Trajectory
+
+Range = Union[float, Tuple[float, float]]
+
+#: Servo entries an :class:`Uncertainty` can perturb (per surface, r = rudder, a = aileron).
+SERVO_FIELDS: Tuple[str, ...] = tuple(_core.SERVO_FIELDS)
+#: Metrics :meth:`MonteCarloResult.plot` and the CLI show by default.
+MAIN_METRICS: Tuple[str, ...] = (
+    "rms_heading_error_deg",
+    "max_heading_error_deg",
+    "rms_roll_deg",
+    "max_delta_r_deg",
+    "settling_time_s",
+    "steady_rms_heading_error_deg",
+)
+
+
+def _range(name: str, value: Any) -> Tuple[float, float]:
+    """A (low, high) pair from a number (fixed) or a pair, as floats."""
+    if isinstance(value, bool):
+        raise TypeError(f"{name} must be a number or a (low, high) pair, got {value!r}")
+    if isinstance(value, (int, float, np.integer, np.floating)):
+        return (float(value), float(value))
+    try:
+        lo, hi = value
+    except (TypeError, ValueError):
+        raise TypeError(f"{name} must be a number or a (low, high) pair, got {value!r}") from None
+    for v in (lo, hi):
+        if isinstance(v, bool) or not isinstance(v, (int, float, np.integer, np.floating)):
+            raise TypeError(f"{name} must hold real numbers, got {value!r}")
+    return (float(lo), float(hi))
+
+
+class SeaDistribution:
+    """Sea states of a batch: ``hs`` (m) and ``direction_deg`` (direction the waves travel
+    towards, from north towards east) each a fixed value or a ``(low, high)`` range drawn
+    uniformly per run; ``spectrum`` ``"ittc"`` or ``"jonswap"`` (``tp``: peak period, s,
+    default the ITTC peak period of each run's Hs; ``gamma``), ``n_components`` per run.
+    Every run gets its own random phases."""
+
+    def __init__(
+        self,
+        hs: Range = 1.5,
+        direction_deg: Range = (0.0, 360.0),
+        spectrum: str = "ittc",
+        n_components: int = DEFAULTS["sea"]["n_components"],
+        *,
+        tp: Optional[float] = None,
+        gamma: float = DEFAULTS["sea"]["jonswap_gamma"],
+        scale_to_hs: bool = True,
+    ) -> None:
+        self.hs = _range("hs", hs)
+        self.direction_deg = _range("direction_deg", direction_deg)
+        self.spectrum = spectrum
+        self.n_components = n_components
+        self.tp = tp
+        self.gamma = gamma
+        self.scale_to_hs = scale_to_hs
+        _core.check_batch({"sea": self.to_dict(), "course": 0.0, "duration": 1.0})
+
+    def to_dict(self) -> Dict[str, Any]:
+        """The plain dict the Rust core takes."""
+        return {
+            "hs": self.hs,
+            "direction_deg": self.direction_deg,
+            "spectrum": self.spectrum,
+            "n_components": self.n_components,
+            "tp": self.tp,
+            "gamma": self.gamma,
+            "scale_to_hs": self.scale_to_hs,
+        }
+
+    def __repr__(self) -> str:
+        return f"SeaDistribution(hs={self.hs}, direction_deg={self.direction_deg}, spectrum={self.spectrum!r}, n_components={self.n_components})"
+
+    def __eq__(self, other: object) -> bool:
+        return isinstance(other, SeaDistribution) and self.to_dict() == other.to_dict()
+
+    __hash__ = None  # type: ignore[assignment]
+
+
+class Uncertainty:
+    """Relative uncertainty of the plant around its nominal parameters; the controllers keep
+    the nominal values.
+
+    ``vessel``: relative half-width (``distribution="uniform"``: factor 1 + U(−rel, rel)) or
+    standard deviation (``"normal"``, clamped at 3σ) of every vessel field; ``servo`` the
+    same for the servo's a2 and b2 per surface; ``fields`` overrides single fields, e.g.
+    ``{"n_delta_r": 0.3, "u0": 0.0, "a2_r": 0.2}`` (vessel names, or ``a2_r``, ``a2_a``,
+    ``b2_r``, ``b2_a``; ``a2``/``b2`` for both surfaces). ``servo_disturbance``: an extra
+    random d2 bias per surface, rad/s², of that half-width (or σ): a number or a pair.
+    Fields whose nominal value is 0 stay 0."""
+
+    def __init__(
+        self,
+        vessel: float = 0.2,
+        servo: float = 0.1,
+        servo_disturbance: Union[None, float, Sequence[float]] = None,
+        distribution: str = "uniform",
+        *,
+        fields: Optional[Mapping[str, float]] = None,
+    ) -> None:
+        self.vessel = vessel
+        self.servo = servo
+        self.servo_disturbance = servo_disturbance
+        self.distribution = distribution
+        self.fields = dict(fields or {})
+        known = set(Vessel.__dataclass_fields__) | set(SERVO_FIELDS) | {"a2", "b2"}
+        unknown = sorted(set(self.fields) - known)
+        if unknown:
+            raise ValueError(f"unknown uncertainty field(s) {', '.join(map(repr, unknown))}; known: {', '.join(sorted(known))}")
+        _core.check_batch({"uncertainty": self.to_dict(), "course": 0.0, "duration": 1.0})
+
+    def to_dict(self) -> Dict[str, Any]:
+        """The plain dict the Rust core takes: every field's width."""
+        vessel = {name: self.vessel for name in Vessel.__dataclass_fields__}
+        servo = {name: self.servo for name in SERVO_FIELDS}
+        for name, rel in self.fields.items():
+            if name in ("a2", "b2"):
+                servo[f"{name}_r"] = servo[f"{name}_a"] = rel
+            elif name in servo:
+                servo[name] = rel
+            else:
+                vessel[name] = rel
+        return {
+            "vessel": vessel,
+            "servo": servo,
+            "servo_disturbance": self.servo_disturbance,
+            "distribution": self.distribution,
+        }
+
+    def __repr__(self) -> str:
+        more = f", fields={self.fields!r}" if self.fields else ""
+        return (
+            f"Uncertainty(vessel={self.vessel!r}, servo={self.servo!r}, servo_disturbance={self.servo_disturbance!r}, "
+            f"distribution={self.distribution!r}{more})"
+        )
+
+    def __eq__(self, other: object) -> bool:
+        return isinstance(other, Uncertainty) and self.to_dict() == other.to_dict()
+
+    __hash__ = None  # type: ignore[assignment]
+
+
+def run_chunk(spec: Dict[str, Any], start: int, stop: int, workers: int = 1) -> Dict[str, Any]:
+    """Runs ``start..stop`` of a batch in this process (what executors are sent: a
+    top-level function of plain arguments, importable in the worker)."""
+    return _core.run_batch(spec, start, stop, workers)
+
+
+class _Progress:
+    """``[#####.....] 500/1000 runs 12.3 s`` on stderr, rewritten in place."""
+
+    def __init__(self, total: int, enabled: bool, stream: Any = None, width: int = 30) -> None:
+        self.total, self.enabled, self.width = total, enabled, width
+        self.stream = stream if stream is not None else sys.stderr
+        self.t0 = time.perf_counter()
+        self.done = 0
+
+    def update(self, n: int) -> None:
+        self.done += n
+        if not self.enabled:
+            return
+        filled = self.width * self.done // max(self.total, 1)
+        bar = "#" * filled + "." * (self.width - filled)
+        self.stream.write(f"\r[{bar}] {self.done}/{self.total} runs {time.perf_counter() - self.t0:.1f} s")
+        if self.done >= self.total:
+            self.stream.write("\n")
+        self.stream.flush()
+
+
+def _chunks(n: int, size: int) -> List[Tuple[int, int]]:
+    return [(a, min(a + size, n)) for a in range(0, n, size)]
+
+
+def _positive_int(name: str, value: Any, minimum: int = 1) -> int:
+    if isinstance(value, bool) or not isinstance(value, (int, np.integer)):
+        raise TypeError(f"{name} must be an integer, got {value!r}")
+    if value < minimum:
+        raise ValueError(f"invalid {name} = {value}: must be an integer >= {minimum}")
+    return int(value)
+
+
+def monte_carlo(
+    n_runs: int,
+    course_deg: float,
+    duration: float,
+    sea: Optional[SeaDistribution] = None,
+    uncertainty: Optional[Uncertainty] = None,
+    simulator: Optional[Simulator] = None,
+    seed: int = 0,
+    workers: Optional[int] = None,
+    executor: Any = None,
+    chunk_size: Optional[int] = None,
+    progress: bool = True,
+    keep: str = "metrics",
+    decimate: Optional[int] = None,
+    servo_disturbance: Union[None, Sequence[float], Mapping[str, Any]] = None,
+) -> "MonteCarloResult":
+    """``n_runs`` closed-loop runs of ``simulator`` (default ``Simulator()``), each a
+    course change to ``course_deg`` for ``duration`` s in a sea drawn from ``sea`` (None:
+    calm water) with a plant drawn from ``uncertainty`` (None: the simulator's plant), and
+    the servo disturbance ``servo_disturbance`` (as in :meth:`Simulator.run`).
+
+    Locally, chunks of ``chunk_size`` runs execute one after the other in Rust on
+    ``workers`` threads (default: every CPU), the progress bar moving after each chunk.
+    With ``executor`` (any :class:`concurrent.futures.Executor`), the chunks are submitted
+    to it and each runs on ``workers`` threads (default 1) in the worker process.
+    ``keep="trajectories"`` also keeps each run's trajectory, every ``decimate``-th slow
+    sample (default 10). A diverged run is counted and reported; it never stops the batch.
+    """
+    n_runs = _positive_int("n_runs", n_runs, minimum=0)
+    if keep not in ("metrics", "trajectories"):
+        raise ValueError(f"keep = {keep!r} is unknown: use \"metrics\" or \"trajectories\"")
+    if keep == "metrics" and decimate is not None:
+        raise ValueError("decimate applies to keep=\"trajectories\" only")
+    dec = 0 if keep == "metrics" else (10 if decimate is None else _positive_int("decimate", decimate))
+    if sea is not None and not isinstance(sea, SeaDistribution):
+        raise TypeError(f"sea must be a fshv.SeaDistribution or None, got {type(sea).__name__}")
+    if uncertainty is not None and not isinstance(uncertainty, Uncertainty):
+        raise TypeError(f"uncertainty must be a fshv.Uncertainty or None, got {type(uncertainty).__name__}")
+    simulator = Simulator() if simulator is None else simulator
+    if not isinstance(simulator, Simulator):
+        raise TypeError(f"simulator must be a fshv.Simulator, got {type(simulator).__name__}")
+    if isinstance(course_deg, bool) or not isinstance(course_deg, (int, float, np.integer, np.floating)):
+        raise TypeError(f"course_deg must be a real number, got {course_deg!r}")
+    spec = {
+        "config": simulator.config(),
+        "sea": None if sea is None else sea.to_dict(),
+        "uncertainty": None if uncertainty is None else uncertainty.to_dict(),
+        "course": math.radians(float(course_deg)),
+        "duration": duration,
+        "servo_disturbance": servo_disturbance,
+        "seed": seed,
+        "decimate": dec,
+    }
+    _core.check_batch(spec)
+    if workers is None:
+        workers = 1 if executor is not None else (os.cpu_count() or 1)
+    workers = _positive_int("workers", workers)
+    if chunk_size is None:
+        chunk_size = max(1, math.ceil(n_runs / 32)) if executor is not None else max(4 * workers, math.ceil(n_runs / 50))
+    chunk_size = _positive_int("chunk_size", chunk_size)
+    bar = _Progress(n_runs, bool(progress))
+    parts: Dict[int, Dict[str, Any]] = {}
+    if executor is None:
+        for a, b in _chunks(n_runs, chunk_size):
+            parts[a] = run_chunk(spec, a, b, workers)
+            bar.update(b - a)
+    else:
+        from concurrent.futures import as_completed
+
+        futures = {executor.submit(run_chunk, spec, a, b, workers): (a, b) for a, b in _chunks(n_runs, chunk_size)}
+        for f in as_completed(futures):
+            a, b = futures[f]
+            parts[a] = f.result()
+            bar.update(b - a)
+    ordered = [parts[a] for a in sorted(parts)]
+    return MonteCarloResult._from_parts(ordered, spec, simulator, float(course_deg), duration, sea, n_runs)
+
+
+def _concat(parts: List[Dict[str, Any]], key: str, empty: Dict[str, np.ndarray]) -> Dict[str, np.ndarray]:
+    if not parts:
+        return empty
+    return {name: np.concatenate([p[key][name] for p in parts]) for name in parts[0][key]}
+
+
+class MonteCarloResult:
+    """The runs of :func:`monte_carlo`, in run order.
+
+    ``params``: the drawn values per run (``hs``, ``direction_deg``, each perturbed plant
+    field, ``phase_seed``); ``metrics``: the :meth:`Trajectory.metrics` of every run, plus
+    ``diverged`` (0/1); ``diverged_at`` (s, NaN when not) and ``diverged_reason``;
+    ``trajectories`` with ``keep="trajectories"`` (decimated), else None."""
+
+    def __init__(
+        self,
+        params: Dict[str, np.ndarray],
+        metrics: Dict[str, np.ndarray],
+        diverged_at: np.ndarray,
+        diverged_reason: List[Optional[str]],
+        trajectories: Optional[List[Trajectory]],
+        spec: Dict[str, Any],
+        simulator: Simulator,
+        course_deg: float,
+        duration: float,
+        sea: Optional[SeaDistribution],
+    ) -> None:
+        self.params = params
+        self.metrics = metrics
+        self.diverged_at = diverged_at
+        self.diverged_reason = diverged_reason
+        self.trajectories = trajectories
+        self.spec = spec
+        self.simulator = simulator
+        self.course_deg = course_deg
+        self.duration = duration
+        self.sea = sea
+
+    @classmethod
+    def _from_parts(cls, parts, spec, simulator, course_deg, duration, sea, n_runs) -> "MonteCarloResult":
+        empty_m = {k: np.empty(0) for k in METRIC_NAMES + ("diverged",)}
+        metrics = _concat(parts, "metrics", empty_m)
+        params = _concat(parts, "params", {"hs": np.empty(0), "direction_deg": np.empty(0)})
+        diverged_at = np.concatenate([p["diverged_at"] for p in parts]) if parts else np.empty(0)
+        reasons = [r for p in parts for r in p["diverged_reason"]]
+        index = np.concatenate([p["index"] for p in parts]) if parts else np.empty(0, dtype=np.uint64)
+        if not np.array_equal(index, np.arange(n_runs)):
+            raise RuntimeError("the chunks do not cover the runs in order")  # pragma: no cover
+        trajs = None
+        if spec["decimate"] > 0:
+            trajs = [Trajectory(d, course_deg, simulator.controller) for p in parts for d in p["trajectories"]]
+        return cls(params, metrics, diverged_at, reasons, trajs, spec, simulator, course_deg, duration, sea)
+
+    def __len__(self) -> int:
+        return len(self.diverged_at)
+
+    @property
+    def n_diverged(self) -> int:
+        """How many runs diverged."""
+        return int(np.sum(self.metrics["diverged"]))
+
+    @property
+    def controller(self) -> str:
+        return self.simulator.controller
+
+    def summary(self, metrics: Optional[Sequence[str]] = None) -> Dict[str, Dict[str, float]]:
+        """Per metric: ``mean``, ``std``, ``p5``, ``p50``, ``p95`` over the runs where it is
+        finite (NaN settling times are the runs that never settled), and ``n`` of them;
+        ``diverged`` gives the count of diverged runs as its ``mean`` × runs."""
+        out = {}
+        for name in metrics or list(METRIC_NAMES) + ["diverged"]:
+            v = np.asarray(self.metrics[name], dtype=float)
+            v = v[np.isfinite(v)]
+            if len(v):
+                p5, p50, p95 = np.percentile(v, [5, 50, 95])
+                out[name] = {"mean": float(v.mean()), "std": float(v.std()), "p5": float(p5), "p50": float(p50), "p95": float(p95), "n": len(v)}
+            else:
+                out[name] = {k: math.nan for k in ("mean", "std", "p5", "p50", "p95")} | {"n": 0}
+        return out
+
+    def summary_table(self, metrics: Sequence[str] = MAIN_METRICS) -> str:
+        """:meth:`summary` as a text table, with the diverged count."""
+        s = self.summary(metrics)
+        w = max(len(m) for m in metrics) + 2
+        cols = ("mean", "std", "p5", "p50", "p95")
+        lines = [" " * w + "".join(f"{c:>12}" for c in cols) + f"{'n':>8}"]
+        for m in metrics:
+            lines.append(f"{m:<{w}}" + "".join(f"{s[m][c]:>12.4g}" for c in cols) + f"{s[m]['n']:>8}")
+        lines.append(f"diverged: {self.n_diverged} of {len(self)} runs")
+        return "\n".join(lines)
+
+    def to_pandas(self):
+        """One row per run: the drawn parameters, then the metrics (needs pandas)."""
+        try:
+            import pandas as pd
+        except ImportError:  # pragma: no cover - depends on the environment
+            raise ImportError("MonteCarloResult.to_pandas() needs pandas: pip install pandas") from None
+        cols = {**self.params, **self.metrics, "diverged_at": self.diverged_at}
+        df = pd.DataFrame(cols)
+        df.index.name = "run"
+        return df
+
+    def plot(self, path: Optional[str] = None, others: Sequence["MonteCarloResult"] = (), labels: Optional[Sequence[str]] = None, metrics: Sequence[str] = MAIN_METRICS):
+        """Histogram (top) and ECDF (bottom) of each metric; ``others`` (e.g. the other
+        controller on the same draws) are drawn on the same axes. Saved to ``path`` if given."""
+        from .plotting import _plt
+
+        plt = _plt()
+        results = [self, *others]
+        labels = list(labels) if labels is not None else [f"{r.controller} ({len(r)} runs)" for r in results]
+        fig, ax = plt.subplots(2, len(metrics), figsize=(3.2 * len(metrics), 6), squeeze=False)
+        for j, name in enumerate(metrics):
+            vals = [np.asarray(r.metrics[name], dtype=float) for r in results]
+            vals = [v[np.isfinite(v)] for v in vals]
+            allv = np.concatenate(vals) if vals else np.empty(0)
+            bins = np.histogram_bin_edges(allv, bins=30) if len(allv) else 10
+            for v, lab in zip(vals, labels):
+                ax[0, j].hist(v, bins=bins, alpha=0.5, label=lab)
+                xs = np.sort(v)
+                ax[1, j].step(xs, np.arange(1, len(xs) + 1) / max(len(xs), 1), where="post", label=lab)
+            ax[0, j].set_title(name, fontsize=9)
+            ax[1, j].set_xlabel(name, fontsize=8)
+            ax[1, j].set_ylim(0, 1)
+        ax[0, 0].set_ylabel("runs")
+        ax[1, 0].set_ylabel("ECDF")
+        ax[0, 0].legend(fontsize=7)
+        fig.suptitle(f"Monte Carlo: {self.course_deg:g}° course change, {self.duration:g} s")
+        fig.tight_layout()
+        if path:
+            fig.savefig(path, dpi=110)
+        return fig
+
+    def draw(self, i: int) -> Dict[str, Any]:
+        """Run ``i``'s draws, re-derived by the same Rust code as the batch: ``hs``,
+        ``direction_deg``, ``phase_seed``, ``plant_vessel``, ``plant_servo``,
+        ``servo_disturbance``."""
+        i = _positive_int("i", i, minimum=0)
+        if i >= len(self):
+            raise IndexError(f"run {i} is not in this batch of {len(self)} runs")
+        return _core.batch_draw(self.spec, i)
+
+    def replay(self, i: int, **run_options: Any) -> Trajectory:
+        """Run ``i`` again with full logging through the plain :meth:`Simulator.run`: its
+        metrics equal the batch row exactly. ``run_options`` go to :meth:`Simulator.run`
+        (e.g. ``fast_log=True``)."""
+        d = self.draw(i)
+        sim = self.simulator.replace(plant_vessel=Vessel(**d["plant_vessel"]), plant_servo=Servo(**d["plant_servo"]))
+        sea = None
+        s = self.sea
+        if s is not None and d["hs"] > 0:
+            sea = Sea(d["hs"], d["direction_deg"], s.n_components, d["phase_seed"], s.spectrum, tp=s.tp, gamma=s.gamma, scale_to_hs=s.scale_to_hs)
+        return sim.run(self.course_deg, self.duration, sea=sea, servo_disturbance=d["servo_disturbance"], **run_options)
+
+    def row(self, i: int) -> Dict[str, float]:
+        """Run ``i``'s metrics as a dict (the shape of :meth:`Trajectory.metrics`)."""
+        return {k: float(v[i]) for k, v in self.metrics.items()}
+
+    def __repr__(self) -> str:
+        return f"MonteCarloResult(controller={self.controller!r}, runs={len(self)}, diverged={self.n_diverged})"
+
+
+__all__ = ["monte_carlo", "MonteCarloResult", "SeaDistribution", "Uncertainty", "run_chunk", "MAIN_METRICS", "SERVO_FIELDS"]
+
+
+# ---------------------------------------------------------------------------------------
+# Command line: ``fshv montecarlo`` (wired into fshv.cli)
+
+
+def _cli_range(text: str) -> Range:
+    """``"0.5:2.5"`` → (0.5, 2.5); ``"1.5"`` → 1.5."""
+    import argparse
+
+    try:
+        parts = [float(p) for p in text.split(":")]
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a number or LOW:HIGH") from None
+    if len(parts) == 1:
+        return parts[0]
+    if len(parts) == 2:
+        return (parts[0], parts[1])
+    raise argparse.ArgumentTypeError(f"{text!r} is not a number or LOW:HIGH")
+
+
+def _cli_pair(text: str) -> Tuple[float, float]:
+    import argparse
+
+    try:
+        parts = [float(p) for p in text.split(",")]
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not RUDDER,AILERON") from None
+    if len(parts) == 1:
+        return (parts[0], parts[0])
+    if len(parts) != 2:
+        raise argparse.ArgumentTypeError(f"{text!r} is not RUDDER,AILERON")
+    return (parts[0], parts[1])
+
+
+def add_cli(sub: Any) -> None:
+    """Adds the ``montecarlo`` subcommand to an argparse subparsers object."""
+    p = sub.add_parser("montecarlo", help="many runs over drawn sea states and plant uncertainty: summary table (and plot)")
+    p.add_argument("--runs", type=int, default=1000, help="number of runs")
+    p.add_argument("--course", type=float, default=60.0, help="course command, deg")
+    p.add_argument("--duration", type=float, default=60.0, help="simulated time per run, s")
+    p.add_argument("--hs", type=_cli_range, default=(0.5, 2.5), help="significant wave height, m: VALUE or LOW:HIGH (default 0.5:2.5)")
+    p.add_argument("--direction", type=_cli_range, default=(0.0, 360.0), help="wave direction, deg: VALUE or LOW:HIGH (default 0:360)")
+    p.add_argument("--n-components", type=int, default=50, help="wave components per run")
+    p.add_argument("--spectrum", default="ittc", choices=("ittc", "jonswap"))
+    p.add_argument("--uncertainty", type=float, default=0.2, help="relative uncertainty of every vessel parameter (uniform half-width)")
+    p.add_argument("--servo-uncertainty", type=float, default=0.1, help="relative uncertainty of the servo's a2, b2")
+    p.add_argument("--servo-bias", type=_cli_pair, default=None, metavar="R,A", help="servo disturbance bias d2, rad/s^2")
+    p.add_argument("--controller", default="rise_dob", choices=("rise_dob", "state_feedback"))
+    p.add_argument("--compare", action="store_true", help="run both controllers on the same draws")
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--workers", type=int, default=None, help="threads (default: every CPU)")
+    p.add_argument("--chunk-size", type=int, default=None)
+    p.add_argument("--plot", default=None, metavar="PNG", help="write histograms and ECDFs of the main metrics")
+    p.add_argument("--no-progress", action="store_true", help="no progress bar")
+
+
+def run_cli(a: Any) -> int:
+    """``fshv montecarlo``: runs the batch(es), prints the summary table(s)."""
+    sea = SeaDistribution(hs=a.hs, direction_deg=a.direction, spectrum=a.spectrum, n_components=a.n_components)
+    unc = Uncertainty(vessel=a.uncertainty, servo=a.servo_uncertainty)
+    controllers = ("rise_dob", "state_feedback") if a.compare else (a.controller,)
+    print(
+        f"fshv montecarlo: {a.runs} runs of a {a.course:g} deg course change, {a.duration:g} s; Hs {a.hs} m, "
+        f"direction {a.direction} deg, {a.n_components} components ({a.spectrum}); plant +-{a.uncertainty:g} "
+        f"(servo +-{a.servo_uncertainty:g}) relative, uniform; seed {a.seed}"
+    )
+    results = []
+    for ctl in controllers:
+        t0 = time.perf_counter()
+        r = monte_carlo(
+            a.runs,
+            a.course,
+            a.duration,
+            sea=sea,
+            uncertainty=unc,
+            simulator=Simulator(controller=ctl),
+            seed=a.seed,
+            workers=a.workers,
+            chunk_size=a.chunk_size,
+            progress=not a.no_progress,
+            servo_disturbance=a.servo_bias,
+        )
+        dt = time.perf_counter() - t0
+        print(f"\n{ctl}: {len(r)} runs in {dt:.2f} s ({len(r) / max(dt, 1e-9):.0f} runs/s)")
+        print(r.summary_table())
+        results.append(r)
+    if a.compare:
+        s = [r.summary(["rms_heading_error_deg", "rms_roll_deg"]) for r in results]
+        print(
+            "\nsame draws, mean rms heading error / rms roll: "
+            + ", ".join(f"{r.controller} {x['rms_heading_error_deg']['mean']:.4g} / {x['rms_roll_deg']['mean']:.4g} deg" for r, x in zip(results, s))
+        )
+    if a.plot:
+        results[0].plot(a.plot, others=results[1:])
+        print(f"plot written to {a.plot}")
+    return 0
