@@ -5,6 +5,7 @@
 //!   (the code before the vectorised path: its before/after);
 //! - `tick/50_components`: one slow tick of MODEL.md §9 (controllers, 20 servo substeps,
 //!   vessel RK4 with the waves at every stage), RISE + DOB, Hs = 1.5 m;
+//! - `tick/calm`: the same tick without waves;
 //! - `run_60s/50_components`: a whole 60 s, 60° course change in that sea, metrics only.
 use criterion::{criterion_group, criterion_main, Criterion};
 use fshv_core::model::VesselModel;
@@ -18,6 +19,22 @@ fn sea() -> Components {
 
 fn options(duration: f64) -> RunOptions {
     RunOptions { course: 60f64.to_radians(), duration, decimate: 0, ..Default::default() }
+}
+
+/// One slow tick; the engine restarts every 60 s so that states and times stay typical.
+fn bench_tick(c: &mut Criterion, name: &str, sim: &Simulator, field: &WaveField, o: &RunOptions) {
+    let mut eng = Engine::new(sim, field, o).unwrap();
+    let mut n = 0;
+    c.bench_function(name, |b| {
+        b.iter(|| {
+            if n == 6000 {
+                eng = Engine::new(sim, field, o).unwrap();
+                n = 0;
+            }
+            n += 1;
+            black_box(eng.tick(false, None).is_ok())
+        })
+    });
 }
 
 fn benches(c: &mut Criterion) {
@@ -40,35 +57,11 @@ fn benches(c: &mut Criterion) {
         });
     }
 
-    // One tick: the engine restarts every 60 s so that states and times stay typical.
+    // One tick, and the same tick in calm water (what the rest of the scheme costs).
     let o = options(60.0);
-    let mut eng = Engine::new(&sim, &field, &o).unwrap();
-    let mut n = 0;
-    c.bench_function("tick/50_components", |b| {
-        b.iter(|| {
-            if n == 6000 {
-                eng = Engine::new(&sim, &field, &o).unwrap();
-                n = 0;
-            }
-            n += 1;
-            black_box(eng.tick(false, None).is_ok())
-        })
-    });
-
-    // The same tick in calm water: what the rest of the scheme costs.
+    bench_tick(c, "tick/50_components", &sim, &field, &o);
     let calm = WaveField::new(&Components::default(), &cfg.wave_geometry, &plant).unwrap();
-    let mut eng = Engine::new(&sim, &calm, &o).unwrap();
-    let mut n = 0;
-    c.bench_function("tick/calm", |b| {
-        b.iter(|| {
-            if n == 6000 {
-                eng = Engine::new(&sim, &calm, &o).unwrap();
-                n = 0;
-            }
-            n += 1;
-            black_box(eng.tick(false, None).is_ok())
-        })
-    });
+    bench_tick(c, "tick/calm", &sim, &calm, &o);
 
     let mut g = c.benchmark_group("run_60s");
     g.sample_size(20);
