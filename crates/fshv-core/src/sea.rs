@@ -374,6 +374,20 @@ mod trig {
     }
 }
 
+/// A wave-sum evaluation in progress ([`WaveField::start`]).
+#[derive(Debug, Clone, Copy)]
+pub struct Partial {
+    t: f64,
+    x: f64,
+    y: f64,
+    psi: f64,
+    sp: f64,
+    cp: f64,
+    next: usize,
+    ar: [f64; LANES],
+    aa: [f64; LANES],
+}
+
 /// Components prepared for fast evaluation of the wave incidences at the vessel
 /// (per-component constants hoisted out of the time loop, structure of arrays padded to
 /// a multiple of [`LANES`] with inert components of zero gain).
@@ -427,25 +441,50 @@ impl WaveField {
 
     /// [κ_R α_R, κ_A α_A] at time `t` (s), position (X, Y) (m) and heading ψ (rad).
     ///
-    /// Blocks of [`LANES`] components with a branch-free sine/cosine that LLVM
+    /// Chunks of [`CHUNK`] components with a branch-free sine/cosine that LLVM
     /// vectorises; within a few 1e-16 of [`WaveField::incidence_reference`] relative to
-    /// Σ|terms| (a block whose phases exceed 1e6 rad uses `std`).
+    /// Σ|terms| (a chunk whose phases exceed 1e6 rad uses `std`).
     #[inline]
     pub fn incidence(&self, t: f64, x: f64, y: f64, psi: f64) -> Vector2<f64> {
-        if self.reference {
-            return self.incidence_reference(t, x, y, psi);
-        }
+        let mut p = self.start(t, x, y, psi);
+        self.advance(&mut p, usize::MAX);
+        self.finish_incidence(&p)
+    }
+
+    /// Starts an evaluation of the sums at (t, X, Y, ψ), to be [`advance`](Self::advance)d
+    /// a chunk at a time, so that a caller can interleave it with other work (the
+    /// simulator does, with the latency-bound servo substeps). Chunks are summed in the
+    /// same order however the evaluation is split: the result is bitwise that of
+    /// [`WaveField::incidence`].
+    #[inline]
+    pub fn start(&self, t: f64, x: f64, y: f64, psi: f64) -> Partial {
         let (sp, cp) = psi.sin_cos();
-        let (mut ar, mut aa) = ([0.0; LANES], [0.0; LANES]);
+        Partial { t, x, y, psi, sp, cp, next: 0, ar: [0.0; LANES], aa: [0.0; LANES] }
+    }
+
+    /// Chunks left in an evaluation.
+    #[inline]
+    pub fn chunks_left(&self, p: &Partial) -> usize {
+        (self.k.len() - p.next).div_ceil(CHUNK)
+    }
+
+    /// Adds up to `chunks` more chunks of components to an evaluation.
+    #[inline]
+    pub fn advance(&self, p: &mut Partial, chunks: usize) {
+        if self.reference {
+            p.next = self.k.len(); // summed in one go by finish_incidence
+            return;
+        }
+        let (t, x, y, sp, cp) = (p.t, p.x, p.y, p.sp, p.cp);
         let mut theta = [0.0; CHUNK];
         let mut s = [0.0; CHUNK];
         let mut arg = [0.0; CHUNK];
         let mut ct = [0.0; CHUNK];
         let mut sn = [0.0; CHUNK];
         let len = self.k.len();
-        let mut start = 0;
-        while start < len {
-            let end = (start + CHUNK).min(len);
+        let mut left = chunks;
+        while p.next < len && left > 0 {
+            let (start, end) = (p.next, (p.next + CHUNK).min(len));
             let m = end - start;
             let (k, w, ph) = (&self.k[start..end], &self.omega[start..end], &self.phase[start..end]);
             let (cm, sm, ky) = (&self.cos_mu[start..end], &self.sin_mu[start..end], &self.ky[start..end]);
@@ -474,14 +513,34 @@ impl WaveField {
             }
             for j in (0..m).step_by(LANES) {
                 for l in 0..LANES {
-                    ar[l] += gr[j + l] * ct[j + l] * s[j + l];
-                    aa[l] += ga[j + l] * ct[j + l] * sn[j + l];
+                    p.ar[l] += gr[j + l] * ct[j + l] * s[j + l];
+                    p.aa[l] += ga[j + l] * ct[j + l] * sn[j + l];
                 }
             }
-            start = end;
+            p.next = end;
+            left -= 1;
         }
+    }
+
+    /// The sums of a (finished: see [`chunks_left`](Self::chunks_left)) evaluation.
+    #[inline]
+    pub fn finish_incidence(&self, p: &Partial) -> Vector2<f64> {
+        if self.reference {
+            return self.incidence_reference(p.t, p.x, p.y, p.psi);
+        }
+        debug_assert_eq!(self.chunks_left(p), 0);
         let sum = |a: [f64; LANES]| (a[0] + a[2]) + (a[1] + a[3]);
-        Vector2::new(sum(ar), sum(aa))
+        Vector2::new(sum(p.ar), sum(p.aa))
+    }
+
+    /// Finishes an evaluation (whatever chunks are left) and gives τ_w, N·m.
+    #[inline]
+    pub fn finish(&self, mut p: Partial) -> Vector2<f64> {
+        if self.n == 0 {
+            return Vector2::zeros();
+        }
+        self.advance(&mut p, usize::MAX);
+        self.b * self.finish_incidence(&p)
     }
 
     /// MODEL.md §8's sums as written, component by component with `std`'s sin/cos: the
@@ -514,10 +573,7 @@ impl WaveField {
     /// Wave moment τ_w = B [κ_R α_R, κ_A α_A] (roll, yaw), N·m.
     #[inline]
     pub fn moment(&self, t: f64, x: f64, y: f64, psi: f64) -> Vector2<f64> {
-        if self.n == 0 {
-            return Vector2::zeros();
-        }
-        self.b * self.incidence(t, x, y, psi)
+        self.finish(self.start(t, x, y, psi))
     }
 
     /// Number of components.

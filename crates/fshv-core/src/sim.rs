@@ -19,7 +19,7 @@ use crate::control::{
 use crate::error::{check, Error, Result};
 use crate::metrics::{Metrics, MetricsAcc};
 use crate::model::{Servo, Vessel, VesselModel};
-use crate::sea::{Components, WaveField, WaveGeometry};
+use crate::sea::{Components, Partial, WaveField, WaveGeometry};
 use core::str::FromStr;
 use nalgebra::{SVector, Vector2};
 
@@ -580,11 +580,6 @@ impl<'a> Engine<'a> {
         })
     }
 
-    #[inline(always)]
-    fn tau(&self, t: f64, x: &SVector<f64, 6>) -> Vector2<f64> {
-        self.field.moment(t, x[4], x[5], x[1])
-    }
-
     /// One slow tick at t_k: controllers, then (unless `last`) the plant and the
     /// reference advance to t_{k+1}. Returns what was computed at t_k, and a [`Stop`] if
     /// the state at t_{k+1} is non-finite or capsized; `Err` if the controllers could
@@ -600,10 +595,12 @@ impl<'a> Engine<'a> {
         let y = VesselMeasurement { roll: x[0], yaw: x[1], roll_rate: x[2], yaw_rate: x[3] };
         let reference = self.refm.output();
         let slow = self.slow.step(&y, &reference).map_err(|e| Stop { t, reason: format!("slow controller: {e}") })?;
-        let tau = self.tau(t, &x);
         let (z1_0, z2_0) = (self.z1, self.z2);
+        let mut waves = TickWaves::new(self.field, &self.sim.plant, t, ts, x, z1_0);
+        let half = m / 2;
+        let chunks = self.field.chunks_left(&waves.p);
+        let budget = (2 * chunks).div_ceil(half); // two stages per half
         let mut first = FastOutput::default();
-        let mut delta_mid = self.z1;
         let servo = &cfg.plant_servo;
         for j in 0..m {
             let tj = t + j as f64 * tf;
@@ -626,25 +623,20 @@ impl<'a> Engine<'a> {
             let (z1, z2) = servo_rk4(servo, &self.dist, self.z1, self.z2, &out.u_c, tj, tf);
             self.z1 = z1;
             self.z2 = z2;
-            if j + 1 == m / 2 {
-                delta_mid = self.z1;
+            if j + 1 < half {
+                waves.pump(budget, 1);
+            } else if j + 1 == half {
+                waves.midpoint(&self.z1);
+            } else {
+                waves.pump(budget, 4);
             }
         }
+        let tau = waves.tau1();
         let sample = Sample { t, x, z1: z1_0, z2: z2_0, slow, fast: first, reference, tau };
         if last {
             return Ok((sample, None));
         }
-        // Vessel: RK4 over T_s with δ from the servo's run and waves at every stage.
-        let plant = &self.sim.plant;
-        let (h, h2) = (ts, 0.5 * ts);
-        let k1 = plant.derivative(&x, &z1_0, &tau);
-        let x2 = x + k1 * h2;
-        let k2 = plant.derivative(&x2, &delta_mid, &self.tau(t + h2, &x2));
-        let x3 = x + k2 * h2;
-        let k3 = plant.derivative(&x3, &delta_mid, &self.tau(t + h2, &x3));
-        let x4 = x + k3 * h;
-        let k4 = plant.derivative(&x4, &self.z1, &self.tau(t + h, &x4));
-        self.x = x + (k1 + (k2 + k3) * 2.0 + k4) * (h / 6.0);
+        self.x = waves.finish(&self.z1);
         let _ = self.refm.step(self.course);
         self.k += 1;
         let t1 = self.k as f64 * ts;
@@ -657,6 +649,105 @@ impl<'a> Engine<'a> {
             None
         };
         Ok((sample, stop))
+    }
+}
+
+/// The vessel's RK4 over one tick (MODEL.md §9 step 3) with its wave sums split into
+/// chunks. Stages 1 and 2 need nothing from the servo; stages 3 and 4 need only its
+/// midpoint δ(t_k + T_s/2) (stage 4's sums need x4, not δ(t_k + T_s)). So stages 1–2
+/// are advanced between the first half of the servo substeps and stages 3–4 between
+/// the second half, and their throughput-bound arithmetic overlaps the latency-bound
+/// servo chain in the CPU. Sums and RK4 are exactly those of evaluating each stage in
+/// one go.
+struct TickWaves<'a> {
+    field: &'a WaveField,
+    plant: &'a VesselModel<f64>,
+    t: f64,
+    h: f64,
+    x: SVector<f64, 6>,
+    /// δ of stage 1 (t_k), then of stages 2–3 (the midpoint) once known.
+    delta: Vector2<f64>,
+    /// The stage being summed (1..=4) and its sums; 5 when all are done.
+    stage: usize,
+    p: Partial,
+    /// τ_w at t_k.
+    tau1: Vector2<f64>,
+    /// Stage derivatives and the current stage's state.
+    k: [SVector<f64, 6>; 3],
+    xs: SVector<f64, 6>,
+    tau4: Vector2<f64>,
+}
+
+impl<'a> TickWaves<'a> {
+    #[inline(always)]
+    fn new(field: &'a WaveField, plant: &'a VesselModel<f64>, t: f64, h: f64, x: SVector<f64, 6>, delta0: Vector2<f64>) -> Self {
+        let z = SVector::<f64, 6>::zeros();
+        let p = field.start(t, x[4], x[5], x[1]);
+        Self { field, plant, t, h, x, delta: delta0, stage: 1, p, tau1: Vector2::zeros(), k: [z; 3], xs: x, tau4: Vector2::zeros() }
+    }
+
+    /// Ends the current stage (its sums must be complete) and starts the next one.
+    #[inline(always)]
+    fn next_stage(&mut self) {
+        let tau = self.field.finish(self.p);
+        let (i, h) = (self.stage, self.h);
+        if i == 4 {
+            self.tau4 = tau;
+            self.stage = 5;
+            return;
+        }
+        if i == 1 {
+            self.tau1 = tau;
+        }
+        let ki = self.plant.derivative(&self.xs, &self.delta, &tau);
+        self.k[i - 1] = ki;
+        let (dt, step) = if i < 3 { (0.5 * h, 0.5 * h) } else { (h, h) };
+        self.xs = self.x + ki * step;
+        self.p = self.field.start(self.t + dt, self.xs[4], self.xs[5], self.xs[1]);
+        self.stage = i + 1;
+    }
+
+    /// Up to `budget` chunks; stages up to `end` may end (a stage ends when its sums are
+    /// complete and the δ of its derivative is known), the one after only advances.
+    #[inline(always)]
+    fn pump(&mut self, mut budget: usize, end: usize) {
+        while self.stage <= 4 {
+            let n = budget.min(self.field.chunks_left(&self.p));
+            self.field.advance(&mut self.p, n);
+            budget -= n;
+            if self.field.chunks_left(&self.p) > 0 || self.stage > end {
+                return;
+            }
+            self.next_stage();
+        }
+    }
+
+    /// τ_w at t_k (finishing stage 1 if needed).
+    #[inline(always)]
+    fn tau1(&mut self) -> Vector2<f64> {
+        if self.stage == 1 {
+            self.field.advance(&mut self.p, usize::MAX);
+            self.next_stage();
+        }
+        self.tau1
+    }
+
+    /// The servo's midpoint δ, the δ of stages 2 and 3: stage 2 ends, stage 3 starts.
+    #[inline(always)]
+    fn midpoint(&mut self, delta_mid: &Vector2<f64>) {
+        self.tau1();
+        self.delta = *delta_mid;
+        self.pump(usize::MAX, 2);
+        debug_assert_eq!(self.stage, 3);
+    }
+
+    /// The state at t_{k+1}, δ(t_k + T_s) for stage 4.
+    #[inline(always)]
+    fn finish(mut self, delta_end: &Vector2<f64>) -> SVector<f64, 6> {
+        self.pump(usize::MAX, 4);
+        let k4 = self.plant.derivative(&self.xs, delta_end, &self.tau4);
+        let [k1, k2, k3] = self.k;
+        self.x + (k1 + (k2 + k3) * 2.0 + k4) * (self.h / 6.0)
     }
 }
 
