@@ -5,10 +5,11 @@ Prints, on this machine:
 1. single-thread speed-up of one 60 s run (60° course change, Hs = 1.5 m ITTC, 50
    components, RISE + DOB) over a straightforward NumPy implementation of MODEL.md written
    here, in the same process. The NumPy loop is timed on a shorter run (``--numpy-seconds``,
-   default 5 s of simulated time) and scaled per simulated second (its cost per tick is
-   constant); its heading is checked against the Rust run's to 1e-6 rad first, so both
-   compute the same thing;
-2. the throughput of a 2-worker Monte Carlo batch over a 1-worker one (same runs);
+   default 5 s of simulated time, best of 3) and scaled per simulated second (its cost per
+   tick is constant); the Rust run is the best of 10 whole 60 s runs. The NumPy heading is
+   checked against the Rust run's to 1e-6 rad first, so both compute the same thing;
+2. the throughput of a 2-worker Monte Carlo batch over a 1-worker one (the same runs,
+   best of 2 each, and bitwise the same results);
 3. the memory (RSS) that 10,000 metrics-only runs add to the process.
 
 ``--quick`` shrinks the batch sizes (for a smoke test); the figures in docs/performance.md
@@ -23,9 +24,14 @@ import os
 import sys
 import time
 
-import numpy as np
+# Single-threaded means single-threaded: NumPy's BLAS pool would otherwise spin on the
+# cores the Rust runs use (seen as blas_thread_server in a profile).
+for _v in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
+    os.environ.setdefault(_v, "1")
 
-import fshv
+import numpy as np  # noqa: E402
+
+import fshv  # noqa: E402
 
 G = 9.81
 
@@ -187,7 +193,7 @@ def best_of(fn, repeat):
     return best
 
 
-def speedup_vs_numpy(numpy_seconds: float, repeat: int) -> dict:
+def speedup_vs_numpy(numpy_seconds: float, repeat: int, numpy_repeat: int = 3) -> dict:
     course, hs = 60.0, 1.5
     sea = fshv.Sea(hs, direction_deg=30.0, n_components=50, seed=1)
     sim = fshv.Simulator()
@@ -195,10 +201,9 @@ def speedup_vs_numpy(numpy_seconds: float, repeat: int) -> dict:
     ref = NumpyFSHV(cfg["vessel"], cfg["servo"], cfg["gains"], cfg["wave_geometry"], sea.components())
     # same computation: heading of the NumPy loop against the Rust run's
     short = sim.run(course, numpy_seconds, sea=sea)
-    t0 = time.perf_counter()
-    yaw_np = ref.run(math.radians(course), numpy_seconds)
-    t_numpy = time.perf_counter() - t0
-    dev = float(np.max(np.abs(yaw_np - short.yaw)))
+    out = []
+    t_numpy = best_of(lambda: out.append(ref.run(math.radians(course), numpy_seconds)), numpy_repeat)
+    dev = float(np.max(np.abs(out[0] - short.yaw)))
     if not dev <= 1e-6:
         raise SystemExit(f"NumPy implementation disagrees with the Rust run: max heading difference {dev:.3e} rad")
     t_rust = best_of(lambda: sim.run(course, 60.0, sea=sea), repeat)
@@ -211,10 +216,9 @@ def batch_scaling(n_runs: int) -> dict:
     fshv.monte_carlo(4, 60.0, 10.0, workers=2, progress=False, **kw)  # warm up
     out = {}
     for w in (1, 2):
-        t0 = time.perf_counter()
-        r = fshv.monte_carlo(n_runs, 60.0, 60.0, workers=w, progress=False, **kw)
-        out[w] = time.perf_counter() - t0
-        out[f"result{w}"] = r
+        res = []
+        out[w] = best_of(lambda: res.append(fshv.monte_carlo(n_runs, 60.0, 60.0, workers=w, progress=False, **kw)), 2)
+        out[f"result{w}"] = res[0]
     same = all(np.array_equal(out["result1"].metrics[k], out["result2"].metrics[k], equal_nan=True) for k in out["result1"].metrics)
     return {"t1": out[1], "t2": out[2], "ratio": out[1] / out[2], "runs": n_runs, "identical": same}
 
@@ -238,10 +242,10 @@ def main(argv=None) -> int:
     if a.quick:
         a.numpy_seconds, a.batch_runs, a.memory_runs = 1.0, 8, 200
     print(f"fshv {fshv.__version__}, Python {sys.version.split()[0]}, numpy {np.__version__}, {os.cpu_count()} CPUs")
-    s = speedup_vs_numpy(a.numpy_seconds, repeat=3 if a.quick else 10)
+    s = speedup_vs_numpy(a.numpy_seconds, repeat=3 if a.quick else 10, numpy_repeat=1 if a.quick else 3)
     print(
         f"1. one 60 s run, Hs 1.5 m, 50 components, one thread: Rust {s['rust_s_per_60s'] * 1e3:.1f} ms, "
-        f"NumPy {s['numpy_s_per_60s']:.1f} s (timed over {a.numpy_seconds:g} s, scaled; heading agrees to {s['heading_dev']:.1e} rad)"
+        f"NumPy {s['numpy_s_per_60s']:.2f} s (timed over {a.numpy_seconds:g} s, scaled; heading agrees to {s['heading_dev']:.1e} rad)"
     )
     print(f"   speed-up vs NumPy: {s['speedup']:.0f}x")
     b = batch_scaling(a.batch_runs)
