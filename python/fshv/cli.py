@@ -1,5 +1,6 @@
-"""Command line: ``fshv demo`` (a short study: both controllers, one turn in waves) and
-``fshv paper`` (the paper's §4 study: figures, report and verdicts)."""
+"""Command line: ``fshv demo`` (a short study: both controllers, one turn in waves),
+``fshv paper`` (the paper's §4 study: figures, report and verdicts) and
+``fshv montecarlo`` (many runs over drawn seas and plant uncertainty)."""
 from __future__ import annotations
 
 import argparse
@@ -8,6 +9,7 @@ import sys
 import time
 from typing import Dict, List, Optional, Sequence
 
+from . import montecarlo
 from .scenarios import SERVO_DISTURBANCE, perturbed_plant
 from .sea import Sea
 from .simulator import Simulator
@@ -93,12 +95,15 @@ def main(argv: Optional[List[str]] = None) -> int:
     pp.add_argument("--duration", type=float, default=60.0, help="simulated time per run, s")
     pp.add_argument("--seed", type=int, default=1, help="wave phase seed")
     pp.add_argument("--no-progress", action="store_true", help="no progress bar on stderr")
+    montecarlo.add_cli(sub)
     a = p.parse_args(argv)
     try:
         if a.cmd == "demo":
             return demo(a.out, a.course, a.duration, a.hs, a.seed)
         if a.cmd == "paper":
             return paper(a.out, a.duration, a.seed, not a.no_progress)
+        if a.cmd == "montecarlo":
+            return montecarlo.run_cli(a)
     except (ValueError, TypeError) as e:
         print(f"fshv: error: {e}", file=sys.stderr)
         return 2

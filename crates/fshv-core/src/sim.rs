@@ -419,9 +419,14 @@ impl Simulator {
     /// [`run_in`](Self::run_in), asking `cancel()` every [`CANCEL_EVERY`] ticks whether to
     /// give up (e.g. on Ctrl-C); a cancelled run returns [`Error::Cancelled`].
     pub fn run_with<T: Real>(&self, o: &RunOptions, sea: &Components, cancel: &mut dyn FnMut() -> bool) -> Result<Log> {
-        let n = self.check_options(o)?;
         let field = self.wave_field(sea)?;
-        let mut eng = Engine::<T>::new(self, &field, o)?;
+        self.run_field::<T>(o, &field, cancel)
+    }
+
+    /// [`run_with`](Self::run_with) in a prepared wave field (of this plant).
+    pub(crate) fn run_field<T: Real>(&self, o: &RunOptions, field: &WaveField, cancel: &mut dyn FnMut() -> bool) -> Result<Log> {
+        let n = self.check_options(o)?;
+        let mut eng = Engine::<T>::new(self, field, o)?;
         let cap = if o.decimate > 0 { n / o.decimate + 1 } else { 0 };
         let mut log = Log::with_capacity(cap);
         if o.fast_log {
@@ -780,7 +785,6 @@ impl<'a, T: Real> Engine<'a, T> {
         Ok((sample, stop))
     }
 }
-
 /// One RK4 step of T_f of the servo with u_c held and d2 at the stage times.
 #[inline(always)]
 pub fn servo_rk4(
@@ -971,6 +975,30 @@ mod tests {
         });
         assert_eq!(r.unwrap_err(), Error::Cancelled);
         assert_eq!(asked, 3);
+    }
+
+    #[test]
+    fn the_fast_wave_path_leaves_a_run_within_1e_12() {
+        // A 60 s turn in Hs = 2.5 m: the vectorised wave sums against MODEL.md §8's
+        // formula with std sin/cos, through the whole closed loop.
+        let sea = Components::equal_energy(Spectrum::Ittc, 2.5, 50, 30f64.to_radians(), 3, true).unwrap();
+        let sim = Simulator::new(SimConfig::default()).unwrap();
+        let field = WaveField::new(&sea, &sim.cfg.wave_geometry, &sim.plant).unwrap();
+        let o = RunOptions { course: 60f64.to_radians(), duration: 60.0, ..Default::default() };
+        let fast = sim.run_field::<f64>(&o, &field, &mut || false).unwrap();
+        let slow = sim.run_field::<f64>(&o, &field.with_reference_formula(), &mut || false).unwrap();
+        let rel = |a: &[f64], b: &[f64]| {
+            let scale = b.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+            a.iter().zip(b).fold(0.0f64, |m, (x, y)| m.max((x - y).abs())) / scale
+        };
+        let tau = |l: &Log, i: usize| l.wave_moment.iter().map(|w| w[i]).collect::<Vec<_>>();
+        let (yaw, roll, tau_y) = (rel(&fast.yaw, &slow.yaw), rel(&fast.roll, &slow.roll), rel(&tau(&fast, 1), &tau(&slow, 1)));
+        println!("fast vs reference waves over 60 s: yaw {yaw:.1e}, roll {roll:.1e}, yaw moment {tau_y:.1e} (of column scale)");
+        assert!(yaw < 1e-12 && roll < 1e-12 && tau_y < 1e-12);
+        let (mf, ms) = (fast.metrics.to_array(), slow.metrics.to_array());
+        for (a, b) in mf.iter().zip(&ms) {
+            assert!((a - b).abs() <= 1e-12 * b.abs().max(1e-3), "metric {a} vs {b}");
+        }
     }
 
     #[test]
