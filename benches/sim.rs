@@ -23,12 +23,12 @@ fn options(duration: f64) -> RunOptions {
 
 /// One slow tick; the engine restarts every 60 s so that states and times stay typical.
 fn bench_tick(c: &mut Criterion, name: &str, sim: &Simulator, field: &WaveField, o: &RunOptions) {
-    let mut eng = Engine::new(sim, field, o).unwrap();
+    let mut eng = Engine::<f64>::new(sim, field, o).unwrap();
     let mut n = 0;
     c.bench_function(name, |b| {
         b.iter(|| {
             if n == 6000 {
-                eng = Engine::new(sim, field, o).unwrap();
+                eng = Engine::<f64>::new(sim, field, o).unwrap();
                 n = 0;
             }
             n += 1;

@@ -19,7 +19,8 @@
 //! Without the default `std` feature the crate is `#![no_std]`: only [`model`] and
 //! [`control`] remain, which is what firmware embeds.
 #![cfg_attr(not(any(test, feature = "std")), no_std)]
-#![forbid(unsafe_code)]
+// One audited exception: the AVX2 dispatch of the wave sums (`sea::WaveField::incidence`).
+#![deny(unsafe_code)]
 #![warn(missing_docs)]
 
 pub mod error;

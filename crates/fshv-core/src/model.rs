@@ -213,17 +213,16 @@ impl<T: Real> VesselModel<T> {
     /// Time derivative of the vessel state `[φ, ψ, p, r, X, Y]` (rad, rad/s, m).
     #[inline(always)]
     pub fn derivative(&self, x: &SVector<T, 6>, delta: &Vector2<T>, tau_w: &Vector2<T>) -> SVector<T, 6> {
-        let (phi, psi) = (x[0], x[1]);
+        self.derivative_sc(x, delta, tau_w, x[1].sin_cos())
+    }
+
+    /// [`derivative`](Self::derivative) with (sin ψ, cos ψ) of the state already at hand.
+    #[inline(always)]
+    pub fn derivative_sc(&self, x: &SVector<T, 6>, delta: &Vector2<T>, tau_w: &Vector2<T>, (spsi, cpsi): (T, T)) -> SVector<T, 6> {
+        let phi = x[0];
         let nu = Vector2::new(x[2], x[3]);
         let nd = self.nu_dot(phi, &nu, delta, tau_w);
-        SVector::<T, 6>::from([
-            x[2],
-            x[3] * phi.cos(),
-            nd[0],
-            nd[1],
-            self.p.u0 * psi.cos(),
-            self.p.u0 * psi.sin(),
-        ])
+        SVector::<T, 6>::from([x[2], x[3] * phi.cos(), nd[0], nd[1], self.p.u0 * cpsi, self.p.u0 * spsi])
     }
 
     /// B̄(x1) = J M⁻¹ B, eq. (8): depends on φ only.

@@ -390,6 +390,18 @@ mod trig {
     }
 }
 
+/// Whether the running CPU has AVX2 (the wave sums then use their AVX2 build).
+fn has_avx2() -> bool {
+    #[cfg(target_arch = "x86_64")]
+    {
+        std::arch::is_x86_feature_detected!("avx2")
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    {
+        false
+    }
+}
+
 /// Components prepared for fast evaluation of the wave incidences at the vessel
 /// (per-component constants hoisted out of the time loop, structure of arrays padded to
 /// a multiple of [`LANES`] with inert components of zero gain).
@@ -406,6 +418,7 @@ pub struct WaveField {
     ky: Vec<f64>,     // k y_f
     b: nalgebra::Matrix2<f64>,
     reference: bool,
+    avx2: bool,
 }
 
 impl WaveField {
@@ -414,7 +427,7 @@ impl WaveField {
         geo.validate()?;
         let u0 = plant.p.u0;
         let n = c.len();
-        let mut f = WaveField { n, b: *plant.b(), ..Default::default() };
+        let mut f = WaveField { n, b: *plant.b(), avx2: has_avx2(), ..Default::default() };
         for j in 0..n {
             let (w, a, mu) = (c.omega[j], c.amplitude[j], c.direction[j]);
             let k = w * w / GRAVITY;
@@ -445,13 +458,44 @@ impl WaveField {
     ///
     /// Blocks of [`LANES`] components with a branch-free sine/cosine that LLVM
     /// vectorises; within a few 1e-16 of [`WaveField::incidence_reference`] relative to
-    /// Σ|terms| (a block whose phases exceed 1e6 rad uses `std`).
+    /// Σ|terms| (a block whose phases exceed 1e6 rad uses `std`). On CPUs with AVX2 the
+    /// same code runs compiled for AVX2 (4 lanes instead of SSE2's 2): the operations and
+    /// their order are the same, so the results are bitwise those of the portable path.
     #[inline]
     pub fn incidence(&self, t: f64, x: f64, y: f64, psi: f64) -> Vector2<f64> {
+        self.incidence_sc(t, x, y, psi.sin_cos())
+    }
+
+    /// [`incidence`](Self::incidence) with (sin ψ, cos ψ) given.
+    #[inline]
+    pub fn incidence_sc(&self, t: f64, x: f64, y: f64, sc_psi: (f64, f64)) -> Vector2<f64> {
         if self.reference {
-            return self.incidence_reference(t, x, y, psi);
+            return self.reference_sc(t, x, y, sc_psi);
         }
-        let (sp, cp) = psi.sin_cos();
+        #[cfg(target_arch = "x86_64")]
+        if self.avx2 {
+            // SAFETY: `avx2` is true only if the running CPU reports AVX2 (`has_avx2`).
+            #[allow(unsafe_code)]
+            return unsafe { self.incidence_avx2(t, x, y, sc_psi) };
+        }
+        self.incidence_portable(t, x, y, sc_psi)
+    }
+
+    /// [`incidence_sc`](Self::incidence_sc) compiled for AVX2.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    fn incidence_avx2(&self, t: f64, x: f64, y: f64, sc_psi: (f64, f64)) -> Vector2<f64> {
+        self.incidence_portable(t, x, y, sc_psi)
+    }
+
+    /// The same field without the AVX2 path (for tests and benchmarks of the dispatch).
+    pub fn without_avx2(mut self) -> Self {
+        self.avx2 = false;
+        self
+    }
+
+    #[inline(always)]
+    fn incidence_portable(&self, t: f64, x: f64, y: f64, (sp, cp): (f64, f64)) -> Vector2<f64> {
         let (mut ar, mut aa) = ([0.0; LANES], [0.0; LANES]);
         let mut theta = [0.0; CHUNK];
         let mut s = [0.0; CHUNK];
@@ -503,7 +547,10 @@ impl WaveField {
     /// MODEL.md §8's sums as written, component by component with `std`'s sin/cos: the
     /// reference the fast [`WaveField::incidence`] is tested against.
     pub fn incidence_reference(&self, t: f64, x: f64, y: f64, psi: f64) -> Vector2<f64> {
-        let (sp, cp) = psi.sin_cos();
+        self.reference_sc(t, x, y, psi.sin_cos())
+    }
+
+    fn reference_sc(&self, t: f64, x: f64, y: f64, (sp, cp): (f64, f64)) -> Vector2<f64> {
         let (mut ar, mut aa) = (0.0, 0.0);
         for j in 0..self.n {
             let theta = self.k[j] * (x * self.cos_mu[j] + y * self.sin_mu[j]) - self.omega[j] * t + self.phase[j];
@@ -530,10 +577,16 @@ impl WaveField {
     /// Wave moment τ_w = B [κ_R α_R, κ_A α_A] (roll, yaw), N·m.
     #[inline]
     pub fn moment(&self, t: f64, x: f64, y: f64, psi: f64) -> Vector2<f64> {
+        self.moment_sc(t, x, y, psi.sin_cos())
+    }
+
+    /// [`moment`](Self::moment) with (sin ψ, cos ψ) given.
+    #[inline]
+    pub fn moment_sc(&self, t: f64, x: f64, y: f64, sc_psi: (f64, f64)) -> Vector2<f64> {
         if self.n == 0 {
             return Vector2::zeros();
         }
-        self.b * self.incidence(t, x, y, psi)
+        self.b * self.incidence_sc(t, x, y, sc_psi)
     }
 
     /// Number of components.
@@ -597,6 +650,22 @@ mod tests {
         let (n, dt) = (36_000, 0.1);
         let var = (0..n).map(|i| c.elevation(i as f64 * dt, 0.0, 0.0).powi(2)).sum::<f64>() / n as f64;
         assert!((4.0 * var.sqrt() / 1.5 - 1.0).abs() < 0.05, "4σ = {}", 4.0 * var.sqrt());
+    }
+
+    #[test]
+    fn the_avx2_build_gives_bitwise_the_portable_results() {
+        let c = Components::equal_energy(Spectrum::Ittc, 2.0, 53, 0.4, 8, true).unwrap();
+        let plant = VesselModel::new(Vessel::TABLE1).unwrap();
+        let fast = WaveField::new(&c, &WaveGeometry::DEFAULT, &plant).unwrap();
+        println!("AVX2 path in use: {}", fast.avx2);
+        let portable = fast.clone().without_avx2();
+        let mut rng = ChaCha8Rng::seed_from_u64(1);
+        for _ in 0..2000 {
+            let (t, x, y, psi) = (rng.random::<f64>() * 3600.0, rng.random::<f64>() * 8e4 - 4e4, rng.random::<f64>() * 8e4 - 4e4, rng.random::<f64>() * 20.0 - 10.0);
+            let (a, b) = (fast.incidence(t, x, y, psi), portable.incidence(t, x, y, psi));
+            assert_eq!(a[0].to_bits(), b[0].to_bits());
+            assert_eq!(a[1].to_bits(), b[1].to_bits());
+        }
     }
 
     #[test]

@@ -590,6 +590,7 @@ pub struct Stop {
 pub struct Plant<'a> {
     vessel: &'a VesselModel<f64>,
     servo: Servo,
+    step: ServoStep,
     field: &'a WaveField,
     dist: ServoDisturbance,
     ts: f64,
@@ -602,6 +603,15 @@ pub struct Plant<'a> {
     z2: Vector2<f64>,
     delta_start: Vector2<f64>,
     delta_mid: Vector2<f64>,
+    /// τ_w at t_k with sin/cos ψ(t_k): RK4's first stage and the log's sample.
+    stage1: Stage,
+}
+
+/// What a vessel RK4 stage needs of ψ and the waves, computed once per stage.
+#[derive(Debug, Clone, Copy)]
+struct Stage {
+    sc_psi: (f64, f64),
+    tau: Vector2<f64>,
 }
 
 impl<'a> Plant<'a> {
@@ -615,6 +625,7 @@ impl<'a> Plant<'a> {
         Ok(Self {
             vessel: &sim.plant,
             servo: cfg.plant_servo,
+            step: ServoStep::new(&cfg.plant_servo, cfg.slow_dt / cfg.fast_substeps as f64),
             field,
             dist: o.disturbance,
             ts: cfg.slow_dt,
@@ -627,7 +638,14 @@ impl<'a> Plant<'a> {
             z2: Vector2::zeros(),
             delta_start: Vector2::zeros(),
             delta_mid: Vector2::zeros(),
-        })
+            stage1: Stage { sc_psi: (0.0, 0.0), tau: Vector2::zeros() },
+        }
+        .with_stage1())
+    }
+
+    fn with_stage1(mut self) -> Self {
+        self.stage1 = self.stage(self.tick_time(), &self.x);
+        self
     }
 
     /// t_k = k T_s, the current slow tick's time, s.
@@ -664,12 +682,20 @@ impl<'a> Plant<'a> {
     /// τ_w at t_k on the vessel at t_k, N·m.
     #[inline]
     pub fn wave_moment(&self) -> Vector2<f64> {
-        self.tau(self.tick_time(), &self.x)
+        self.stage1.tau
+    }
+
+    /// sin/cos ψ and τ_w of a stage: ψ's sine and cosine serve both the waves and the
+    /// kinematics (one pair of libm calls, not two).
+    #[inline(always)]
+    fn stage(&self, t: f64, x: &SVector<f64, 6>) -> Stage {
+        let sc_psi = x[1].sin_cos();
+        Stage { sc_psi, tau: self.field.moment_sc(t, x[4], x[5], sc_psi) }
     }
 
     #[inline(always)]
-    fn tau(&self, t: f64, x: &SVector<f64, 6>) -> Vector2<f64> {
-        self.field.moment(t, x[4], x[5], x[1])
+    fn derivative(&self, x: &SVector<f64, 6>, delta: &Vector2<f64>, s: &Stage) -> SVector<f64, 6> {
+        self.vessel.derivative_sc(x, delta, &s.tau, s.sc_psi)
     }
 
     /// Applies `u_c` to the servos for one fast substep. At most m per tick.
@@ -679,7 +705,10 @@ impl<'a> Plant<'a> {
         if self.j == 0 {
             self.delta_start = self.z1;
         }
-        let (z1, z2) = servo_rk4(&self.servo, &self.dist, self.z1, self.z2, u_c, self.time(), self.tf);
+        let (t, h) = (self.time(), self.tf);
+        let bu = Vector2::new(self.servo.b2[0] * u_c[0], self.servo.b2[1] * u_c[1]);
+        let d = &self.dist;
+        let (z1, z2) = self.step.apply(&self.z1, &self.z2, &(bu + d.at(t)), &(bu + d.at(t + 0.5 * h)), &(bu + d.at(t + h)));
         self.z1 = z1;
         self.z2 = z2;
         self.j += 1;
@@ -695,17 +724,17 @@ impl<'a> Plant<'a> {
         check("plant servo substeps", self.j as f64, self.j == self.m, "fast_substeps servo substeps before each vessel step")?;
         let (x, t) = (self.x, self.tick_time());
         let (h, h2) = (self.ts, 0.5 * self.ts);
-        let v = self.vessel;
-        let k1 = v.derivative(&x, &self.delta_start, &self.tau(t, &x));
+        let k1 = self.derivative(&x, &self.delta_start, &self.stage1);
         let x2 = x + k1 * h2;
-        let k2 = v.derivative(&x2, &self.delta_mid, &self.tau(t + h2, &x2));
+        let k2 = self.derivative(&x2, &self.delta_mid, &self.stage(t + h2, &x2));
         let x3 = x + k2 * h2;
-        let k3 = v.derivative(&x3, &self.delta_mid, &self.tau(t + h2, &x3));
+        let k3 = self.derivative(&x3, &self.delta_mid, &self.stage(t + h2, &x3));
         let x4 = x + k3 * h;
-        let k4 = v.derivative(&x4, &self.z1, &self.tau(t + h, &x4));
+        let k4 = self.derivative(&x4, &self.z1, &self.stage(t + h, &x4));
         self.x = x + (k1 + (k2 + k3) * 2.0 + k4) * (h / 6.0);
         self.k += 1;
         self.j = 0;
+        self.stage1 = self.stage(self.tick_time(), &self.x);
         Ok(())
     }
 }
@@ -785,6 +814,61 @@ impl<'a, T: Real> Engine<'a, T> {
         Ok((sample, stop))
     }
 }
+/// One RK4 step of T_f of the servo, δ̈ = −a2 δ̇ + g(t) with g = b2 u_c + d2 and u_c held,
+/// written as the linear map it is: with g0, gm, g1 the forcing at the stage times t,
+/// t + T_f/2 and t + T_f,
+///
+/// ```text
+/// δ'  = δ + p·δ̇ + c0 g0 + cm gm + c1 g1,    δ̇' = q·δ̇ + f0 g0 + fm gm + f1 g1
+/// ```
+///
+/// per surface, the coefficients being RK4's own (obtained by running its stages on unit
+/// inputs). The same scheme as [`servo_rk4`] in another order of operations: a third of
+/// the arithmetic on the simulator's latency-bound fast path.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct ServoStep {
+    p: Vector2<f64>,
+    c: [Vector2<f64>; 3],
+    q: Vector2<f64>,
+    f: [Vector2<f64>; 3],
+}
+
+impl ServoStep {
+    fn new(servo: &Servo, h: f64) -> Self {
+        // RK4 of ż1 = z2, ż2 = −a z2 + g(t) from z1 = 0: returns (z1', z2').
+        let rk4 = |a: f64, z2: f64, g: [f64; 3]| -> (f64, f64) {
+            let h2 = 0.5 * h;
+            let a1 = -a * z2 + g[0];
+            let v2 = z2 + h2 * a1;
+            let a2 = -a * v2 + g[1];
+            let v3 = z2 + h2 * a2;
+            let a3 = -a * v3 + g[1];
+            let v4 = z2 + h * a3;
+            let a4 = -a * v4 + g[2];
+            (h / 6.0 * (z2 + 2.0 * (v2 + v3) + v4), z2 + h / 6.0 * (a1 + 2.0 * (a2 + a3) + a4))
+        };
+        let mut st = ServoStep { p: Vector2::zeros(), c: [Vector2::zeros(); 3], q: Vector2::zeros(), f: [Vector2::zeros(); 3] };
+        for i in 0..2 {
+            let a = servo.a2[i];
+            (st.p[i], st.q[i]) = rk4(a, 1.0, [0.0; 3]);
+            for (s, g) in [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]].into_iter().enumerate() {
+                (st.c[s][i], st.f[s][i]) = rk4(a, 0.0, g);
+            }
+        }
+        st
+    }
+
+    #[inline(always)]
+    fn apply(&self, z1: &Vector2<f64>, z2: &Vector2<f64>, g0: &Vector2<f64>, gm: &Vector2<f64>, g1: &Vector2<f64>) -> (Vector2<f64>, Vector2<f64>) {
+        let [c0, cm, c1] = &self.c;
+        let [f0, fm, f1] = &self.f;
+        (
+            z1 + self.p.component_mul(z2) + c0.component_mul(g0) + cm.component_mul(gm) + c1.component_mul(g1),
+            self.q.component_mul(z2) + f0.component_mul(g0) + fm.component_mul(gm) + f1.component_mul(g1),
+        )
+    }
+}
+
 /// One RK4 step of T_f of the servo with u_c held and d2 at the stage times.
 #[inline(always)]
 pub fn servo_rk4(
@@ -842,6 +926,26 @@ mod tests {
             assert!((z2[i] - rate).abs() < 1e-10 * w.abs(), "rate {i}: {} vs {rate}", z2[i]);
             assert!((z1[i] - pos).abs() < 1e-10 * w.abs(), "position {i}: {} vs {pos}", z1[i]);
         }
+    }
+
+    #[test]
+    fn the_servo_map_is_rk4() {
+        let servo = Servo { a2: [15.27, 38.27], b2: [22.18, 32.45] };
+        let h = 0.0005;
+        let step = ServoStep::new(&servo, h);
+        let dist = ServoDisturbance { bias: [3.0, -1.0], amplitude: [5.0, 2.0], frequency: [7.0, 30.0] };
+        let mut worst: f64 = 0.0;
+        for k in 0..1000 {
+            let t = k as f64 * 0.37;
+            let z1 = Vector2::new((k as f64).sin() * 0.3, (k as f64 * 0.7).cos() * 0.2);
+            let z2 = Vector2::new((k as f64 * 1.3).cos() * 2.0, (k as f64 * 0.2).sin() * 5.0);
+            let u = Vector2::new((k as f64 * 0.9).sin(), (k as f64 * 2.1).cos() * 3.0);
+            let (a1, a2) = servo_rk4(&servo, &dist, z1, z2, &u, t, h);
+            let bu = Vector2::new(servo.b2[0] * u[0], servo.b2[1] * u[1]);
+            let (b1, b2) = step.apply(&z1, &z2, &(bu + dist.at(t)), &(bu + dist.at(t + h / 2.0)), &(bu + dist.at(t + h)));
+            worst = worst.max((a1 - b1).amax() / a1.amax().max(1e-3)).max((a2 - b2).amax() / a2.amax().max(1e-3));
+        }
+        assert!(worst < 1e-14, "{worst}");
     }
 
     #[test]

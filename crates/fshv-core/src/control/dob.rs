@@ -80,6 +80,7 @@ impl<T: Real> FastOutput<T> {
 pub struct ServoFeedback<T: Real> {
     kp: Vector2<T>, // c1/ε²
     kd: Vector2<T>, // c2/ε − a2
+    inv_b2: Vector2<T>, // b2⁻¹: a multiply on the fast path, not a divide
     b2: Vector2<T>,
     a2: Vector2<T>,
     u_max: Option<[T; 2]>,
@@ -102,6 +103,7 @@ impl<T: Real> ServoFeedback<T> {
         Ok(Self {
             kp: Vector2::new(p.c1[0] / e2, p.c1[1] / e2),
             kd: Vector2::new(p.c2[0] / p.eps - p.servo.a2[0], p.c2[1] / p.eps - p.servo.a2[1]),
+            inv_b2: Vector2::new(T::one() / p.servo.b2[0], T::one() / p.servo.b2[1]),
             b2: Vector2::new(p.servo.b2[0], p.servo.b2[1]),
             a2: Vector2::new(p.servo.a2[0], p.servo.a2[1]),
             u_max: p.u_max,
@@ -115,7 +117,7 @@ impl<T: Real> ServoFeedback<T> {
     fn law(&self, delta_cmd: &Vector2<T>, z1: &Vector2<T>, z2: &Vector2<T>, f2_hat: &Vector2<T>) -> Vector2<T> {
         let mut u = Vector2::zeros();
         for i in 0..2 {
-            u[i] = (self.kp[i] * (delta_cmd[i] - z1[i]) - self.kd[i] * z2[i] - f2_hat[i]) / self.b2[i];
+            u[i] = (self.kp[i] * (delta_cmd[i] - z1[i]) - self.kd[i] * z2[i] - f2_hat[i]) * self.inv_b2[i];
         }
         super::clamp2(u, &self.u_max).0
     }
