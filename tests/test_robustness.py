@@ -263,3 +263,44 @@ def test_time_scales_arguments(g, v, k1):
     r = only_allowed(fshv.analysis.time_scales, g, v, None, k1=k1)
     if r is not None:
         assert np.all(np.isfinite(r["fast_poles"]))
+
+
+MC_INTERRUPT_SCRIPT = r"""
+import os, sys, time, fshv
+def threads():
+    return len(os.listdir("/proc/self/task"))
+base = threads()
+print("ready", flush=True)
+t0 = time.perf_counter()
+try:
+    fshv.monte_carlo(100000, 60.0, 600.0, sea=fshv.SeaDistribution(hs=(0.5, 2.5)), workers=2, progress=False)
+except KeyboardInterrupt:
+    stopped = time.perf_counter()
+    for _ in range(100):
+        if threads() <= base:
+            break
+        time.sleep(0.01)
+    print(f"interrupted threads={threads()} base={base}", flush=True)
+    sys.exit(3)
+print("finished", flush=True)
+"""
+
+
+def test_ctrl_c_stops_a_long_monte_carlo_promptly_and_leaves_no_threads():
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    p = subprocess.Popen([sys.executable, "-c", MC_INTERRUPT_SCRIPT], stdout=subprocess.PIPE, text=True)
+    assert p.stdout.readline().strip() == "ready"
+    time.sleep(1.0)
+    sent = time.perf_counter()
+    p.send_signal(signal.SIGINT)
+    line = p.stdout.readline()
+    waited = time.perf_counter() - sent
+    p.communicate(timeout=30)
+    assert p.returncode == 3, line
+    fields = dict(kv.split("=") for kv in line.split()[1:])
+    assert int(fields["threads"]) <= int(fields["base"]), line
+    assert waited < 1.0, f"took {waited:.2f} s to stop"

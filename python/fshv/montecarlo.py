@@ -267,6 +267,8 @@ def monte_carlo(
     bar = _Progress(n_runs, bool(progress))
     parts: Dict[int, Dict[str, Any]] = {}
     if executor is None:
+        # Ctrl-C inside a chunk: the Rust side stops its runs and threads within tens of
+        # ms and raises KeyboardInterrupt here.
         for a, b in _chunks(n_runs, chunk_size):
             parts[a] = run_chunk(spec, a, b, workers)
             bar.update(b - a)
@@ -274,10 +276,17 @@ def monte_carlo(
         from concurrent.futures import as_completed
 
         futures = {executor.submit(run_chunk, spec, a, b, workers): (a, b) for a, b in _chunks(n_runs, chunk_size)}
-        for f in as_completed(futures):
-            a, b = futures[f]
-            parts[a] = f.result()
-            bar.update(b - a)
+        try:
+            for f in as_completed(futures):
+                a, b = futures[f]
+                parts[a] = f.result()
+                bar.update(b - a)
+        except BaseException:
+            # Ctrl-C or a failed chunk: drop what has not started; chunks already running
+            # in other processes finish there on their own.
+            for f in futures:
+                f.cancel()
+            raise
     ordered = [parts[a] for a in sorted(parts)]
     return MonteCarloResult._from_parts(ordered, spec, simulator, float(course_deg), duration, sea, n_runs)
 

@@ -24,6 +24,7 @@ use crate::sea::{ittc_peak_period, Components, Spectrum};
 use crate::sim::{Log, RunOptions, ServoDisturbance, SimConfig, Simulator};
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
+use std::sync::atomic::{AtomicBool, Ordering};
 use rayon::prelude::*;
 
 /// Names of the servo entries an uncertainty can perturb, in draw order.
@@ -310,13 +311,19 @@ impl BatchSpec {
     /// Runs run `index` (its draws, its sea, its plant). A refused plant or sea is an
     /// outcome (diverged at t = 0 with the reason), not an error.
     pub fn run_one(&self, index: u64) -> RunOutcome {
+        self.run_one_with(index, &AtomicBool::new(false)).expect("never cancelled")
+    }
+
+    /// [`run_one`](Self::run_one), giving up (None) soon after `cancel` is set.
+    pub fn run_one_with(&self, index: u64, cancel: &AtomicBool) -> Option<RunOutcome> {
         let draw = self.draw(index);
         let cfg = SimConfig { plant_vessel: draw.vessel, plant_servo: draw.servo, ..self.config };
         let result = Simulator::new(cfg).and_then(|sim| {
             let sea = self.components(&draw)?;
-            sim.run(&self.options(draw.disturbance), &sea)
+            sim.run_with::<f64>(&self.options(draw.disturbance), &sea, &mut || cancel.load(Ordering::Relaxed))
         });
-        match result {
+        Some(match result {
+            Err(Error::Cancelled) => return None,
             Ok(mut log) => {
                 let (metrics, diverged_at, reason) = (log.metrics, log.diverged_at, log.diverged_reason.take());
                 let log = if self.decimate > 0 { Some(log) } else { None };
@@ -330,7 +337,7 @@ impl BatchSpec {
                 reason: Some(format!("refused draw: {e}")),
                 log: if self.decimate > 0 { Some(Log::default()) } else { None },
             },
-        }
+        })
     }
 }
 
@@ -338,12 +345,19 @@ impl BatchSpec {
 /// global pool, so the count is honoured), in index order. The results do not depend
 /// on `workers`.
 pub fn run_range(spec: &BatchSpec, range: core::ops::Range<u64>, workers: usize) -> Result<Vec<RunOutcome>> {
+    run_range_with(spec, range, workers, &AtomicBool::new(false))
+}
+
+/// [`run_range`] that stops soon after `cancel` is set (each run polls it every
+/// [`CANCEL_EVERY`](crate::sim::CANCEL_EVERY) ticks) and then returns
+/// [`Error::Cancelled`]; its worker threads have ended when it returns.
+pub fn run_range_with(spec: &BatchSpec, range: core::ops::Range<u64>, workers: usize, cancel: &AtomicBool) -> Result<Vec<RunOutcome>> {
     spec.validate()?;
     check("start", range.start as f64, range.start <= range.end, "<= stop")?;
     check("stop", range.end as f64, range.end <= MAX_RUNS, "at most 2**40")?;
     check("workers", workers as f64, (1..=MAX_WORKERS).contains(&workers), "between 1 and 1024")?;
     if workers == 1 {
-        return Ok(range.map(|i| spec.run_one(i)).collect());
+        return range.map(|i| spec.run_one_with(i, cancel)).collect::<Option<Vec<_>>>().ok_or(Error::Cancelled);
     }
     let pool = rayon::ThreadPoolBuilder::new().num_threads(workers).build().map_err(|_| Error::Invalid {
         field: "workers",
@@ -351,7 +365,9 @@ pub fn run_range(spec: &BatchSpec, range: core::ops::Range<u64>, workers: usize)
         expected: "a thread count the system can start",
     })?;
     let (start, end) = (range.start as usize, range.end as usize); // an indexed (ordered) range
-    Ok(pool.install(|| (start..end).into_par_iter().map(|i| spec.run_one(i as u64)).collect()))
+    let out = pool.install(|| (start..end).into_par_iter().map(|i| spec.run_one_with(i as u64, cancel)).collect::<Option<Vec<_>>>());
+    drop(pool); // its threads end here, before the caller hears of a cancellation
+    out.ok_or(Error::Cancelled)
 }
 
 #[cfg(test)]

@@ -9,6 +9,7 @@ use fshv_core::model::{Servo, Vessel};
 use fshv_core::sea::{Components, Spectrum, WaveGeometry};
 use fshv_core::sim::{Initial, Log, RunOptions, ServoDisturbance, SimConfig, Simulator};
 use numpy::ndarray::Array2;
+use std::sync::atomic::{AtomicBool, Ordering};
 use numpy::{PyArray1, PyArray2, PyReadonlyArray1};
 use pyo3::exceptions::{PyTypeError, PyValueError};
 use pyo3::prelude::*;
@@ -534,23 +535,40 @@ fn log_to_dict<'py>(py: Python<'py>, log: Log) -> PyResult<Bound<'py, PyDict>> {
     Ok(d)
 }
 
-/// Runs `work` without the GIL; `work` polls its `cancel` callback now and then, which
-/// takes the GIL briefly to run Python's signal handlers: Ctrl-C (KeyboardInterrupt)
-/// or any exception they raise stops the work and is re-raised here.
+/// Runs `work` without the GIL on a helper thread while this thread waits, taking the
+/// GIL every 20 ms to run Python's signal handlers. If one raises (Ctrl-C:
+/// KeyboardInterrupt), `cancel` is set, `work` winds down (its runs poll the flag every
+/// few thousand ticks), and the exception is raised here once `work` has returned, so no
+/// thread of it is left running.
 fn detach_interruptible<T: Send>(
     py: Python<'_>,
-    work: impl FnOnce(&mut dyn FnMut() -> bool) -> fshv_core::error::Result<T> + Send,
+    work: impl FnOnce(&AtomicBool) -> fshv_core::error::Result<T> + Send,
 ) -> PyResult<T> {
+    let cancel = AtomicBool::new(false);
     let mut pending: Option<PyErr> = None;
     let out = py.detach(|| {
-        let mut cancel = || match Python::attach(|py| py.check_signals()) {
-            Ok(()) => false,
-            Err(e) => {
-                pending = Some(e);
-                true
+        std::thread::scope(|scope| {
+            let (tx, rx) = std::sync::mpsc::channel();
+            let cancel = &cancel;
+            scope.spawn(move || {
+                let _ = tx.send(work(cancel));
+            });
+            loop {
+                match rx.recv_timeout(std::time::Duration::from_millis(20)) {
+                    Ok(out) => return out,
+                    Err(std::sync::mpsc::RecvTimeoutError::Timeout) => {
+                        if pending.is_none() {
+                            if let Err(e) = Python::attach(|py| py.check_signals()) {
+                                pending = Some(e);
+                                cancel.store(true, Ordering::Relaxed);
+                            }
+                        }
+                    }
+                    // the worker panicked: scope re-raises the panic on exit
+                    Err(std::sync::mpsc::RecvTimeoutError::Disconnected) => return Err(fshv_core::Error::Cancelled),
+                }
             }
-        };
-        work(&mut cancel)
+        })
     });
     match (out, pending) {
         (_, Some(e)) => Err(e),
@@ -772,7 +790,7 @@ fn run_batch<'py>(
         Some(w) => int_of(w, "workers")?,
         None => 1,
     };
-    let out = py.detach(|| batch::run_range(&spec, start..stop, workers)).map_err(value_error)?;
+    let out = detach_interruptible(py, |cancel| batch::run_range_with(&spec, start..stop, workers, cancel))?;
     outcomes_to_dict(py, &spec, out)
 }
 
@@ -848,7 +866,7 @@ impl PySimulator {
             fast_log,
         };
         self.sim.check_options(&o).map_err(value_error)?;
-        let log = detach_interruptible(py, |cancel| self.sim.run_with::<f64>(&o, &sea, cancel))?;
+        let log = detach_interruptible(py, |cancel| self.sim.run_with::<f64>(&o, &sea, &mut || cancel.load(Ordering::Relaxed)))?;
         log_to_dict(py, log)
     }
 
