@@ -291,3 +291,42 @@ def test_ctrl_c_stops_a_long_monte_carlo_promptly_and_leaves_no_threads():
     fields = dict(kv.split("=") for kv in line.split()[1:])
     assert int(fields["threads"]) <= int(fields["base"]), line
     assert waited < 1.0, f"took {waited:.2f} s to stop"
+
+
+@FAST
+@given(hs=st.one_of(nasty, st.tuples(nasty, nasty)), direction=st.one_of(nasty, st.tuples(nasty, nasty)),
+       n=st.one_of(nasty, st.integers(-2, 60)), spectrum=st.sampled_from(["ittc", "jonswap", "?"]))
+def test_sea_distribution_arguments(hs, direction, n, spectrum):
+    only_allowed(fshv.SeaDistribution, hs=hs, direction_deg=direction, spectrum=spectrum, n_components=n)
+
+
+@FAST
+@given(vessel=nasty, servo=nasty, dist=st.one_of(st.none(), nasty), distribution=st.sampled_from(["uniform", "normal", "cauchy"]),
+       fields=st.one_of(st.none(), st.dictionaries(st.sampled_from(["n_delta_r", "u0", "a2_r", "warp"]), nasty, max_size=2)))
+def test_uncertainty_arguments(vessel, servo, dist, distribution, fields):
+    only_allowed(fshv.Uncertainty, vessel=vessel, servo=servo, servo_disturbance=dist, distribution=distribution, fields=fields)
+
+
+@FAST
+@given(n=st.one_of(nasty, st.integers(-2, 6)), course=nasty, duration=st.one_of(nasty, st.floats(0.0, 0.5)),
+       seed=st.one_of(nasty, st.integers(0, 2**64 - 1)), workers=st.one_of(st.none(), nasty, st.integers(-1, 3)),
+       chunk=st.one_of(st.none(), nasty, st.integers(-1, 3)), keep=st.sampled_from(["metrics", "trajectories", "all"]),
+       decimate=st.one_of(st.none(), nasty, st.integers(-1, 3)))
+def test_monte_carlo_arguments(n, course, duration, seed, workers, chunk, keep, decimate):
+    r = only_allowed(fshv.monte_carlo, n, course, duration, sea=fshv.SeaDistribution(hs=(0.5, 1.0), n_components=5),
+                     uncertainty=fshv.Uncertainty(0.1, 0.1), seed=seed, workers=workers, chunk_size=chunk, progress=False,
+                     keep=keep, decimate=decimate)
+    if r is not None:
+        assert len(r) == n
+        for i in range(len(r)):
+            only_allowed(r.replay, i)
+        for bad in (-1, len(r), 1.5, "0", None):
+            with pytest.raises(ALLOWED):
+                r.replay(bad)
+
+
+def test_monte_carlo_memory_bounds_are_clear():
+    with pytest.raises(ValueError, match="decimate"):
+        fshv.monte_carlo(10_000, 60, 600.0, keep="trajectories", decimate=1, progress=False)
+    with pytest.raises(ValueError, match="n_runs"):
+        fshv.monte_carlo(10**9, 60, 1.0, progress=False)

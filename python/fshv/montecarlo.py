@@ -204,6 +204,26 @@ def _positive_int(name: str, value: Any, minimum: int = 1) -> int:
     return int(value)
 
 
+#: Most runs one batch may hold (their metrics and draws take ~300 B each).
+MAX_RUNS = 10_000_000
+_MAX_LOGGED = DEFAULTS["limits"]["max_logged"]
+
+
+def _check_memory(n_runs: int, duration: float, slow_dt: float, decimate: int) -> None:
+    """Refuses batches whose results would not fit a laptop's memory, saying what to change."""
+    if n_runs > MAX_RUNS:
+        raise ValueError(f"invalid n_runs = {n_runs}: at most {MAX_RUNS} runs per batch; split the study over several seeds")
+    if decimate > 0:
+        ticks = math.ceil(float(duration) / slow_dt - 1e-9)
+        samples = n_runs * (ticks // decimate + 1)
+        if samples > _MAX_LOGGED:
+            raise ValueError(
+                f"keep=\"trajectories\" would hold {samples} samples (~{samples * 200 / 1e9:.1f} GB) for n_runs = {n_runs}, "
+                f"duration = {duration}: at most {_MAX_LOGGED}; pass a larger decimate (now {decimate}), fewer runs, "
+                "or keep=\"metrics\""
+            )
+
+
 def monte_carlo(
     n_runs: int,
     course_deg: float,
@@ -258,6 +278,7 @@ def monte_carlo(
         "decimate": dec,
     }
     _core.check_batch(spec)
+    _check_memory(n_runs, duration, simulator.slow_dt, dec)
     if workers is None:
         workers = 1 if executor is not None else (os.cpu_count() or 1)
     workers = _positive_int("workers", workers)
