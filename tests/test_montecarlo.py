@@ -210,7 +210,7 @@ def test_normal_uncertainty_and_jonswap_seas_replay_exactly():
 def test_progress_bar(capsys):
     batch(6, progress=True, chunk_size=2, workers=1)
     err = capsys.readouterr().err
-    assert "[##########....................] 2/6 runs" in err and "6/6 runs" in err and err.endswith("\n")
+    assert "[##########....................]  33% 2/6 runs" in err and "6/6 runs" in err and err.endswith("\n")
 
 
 def test_cli_montecarlo_compare(capsys, tmp_path):

@@ -330,3 +330,46 @@ def test_monte_carlo_memory_bounds_are_clear():
         fshv.monte_carlo(10_000, 60, 600.0, keep="trajectories", decimate=1, progress=False)
     with pytest.raises(ValueError, match="n_runs"):
         fshv.monte_carlo(10**9, 60, 1.0, progress=False)
+
+
+def test_review_findings_stay_fixed():
+    """Each line: a defect an independent review found, now refused or reported."""
+    sim = fshv.Simulator()
+    with pytest.raises(AttributeError, match="immutable"):
+        sim.gains = fshv.Gains.paper()
+    with pytest.raises(TypeError, match="controller"):
+        fshv.Simulator(controller=None)
+    with pytest.raises(TypeError, match="slow_dt"):
+        fshv.Simulator(slow_dt=None)
+    with pytest.raises(ValueError, match="reference_wn = 1e300"):
+        fshv.Simulator(reference_wn=1e300)
+    with pytest.raises(ValueError, match="tp = 5"):
+        fshv.Sea(1.5, spectrum="ittc", tp=5.0)
+    with pytest.raises(ValueError, match="tp"):
+        fshv.Sea(1.5, spectrum="jonswap", tp=1e-5)
+    with pytest.raises(ValueError, match="direction_deg = nan"):
+        fshv.Sea(1.5, direction_deg=float("nan"))
+    with pytest.raises(ValueError, match="sea.hs"):
+        fshv.monte_carlo(2, 60, 1.0, sea=fshv.SeaDistribution(hs=(150.0, 200.0)), progress=False)
+    assert fshv.Servo(a2=np.int64(15)).a2 == (15.0, 15.0)
+    assert fshv.Gains(c1=(np.float32(6.5), 5)).c1 == (6.5, 5.0)
+    with pytest.raises(ValueError, match="n_components"):
+        fshv.Sea(1.0, n_components=2**70)
+
+
+@pytest.mark.parametrize("tp", [0.6, 6.0, 200.0])
+def test_jonswap_components_sit_around_their_peak(tp):
+    c = fshv.Sea(2.0, n_components=40, spectrum="jonswap", tp=tp).components()
+    wp = 2 * math.pi / tp
+    median = np.median(c["omega"])
+    assert 0.8 < median / wp < 1.3, (median, wp)
+    assert abs(4 * math.sqrt(np.sum(c["amplitude"] ** 2) / 2) - 2.0) < 1e-9
+
+
+def test_a_controller_failure_is_a_divergence_with_its_reason():
+    # α1 = 1e300: e2 overflows once the heading error is non-zero; the RISE step refuses
+    # to return a non-finite command and the run stops there, cleanly.
+    tr = fshv.Simulator(gains=fshv.Gains(alpha1=1e300)).run(60, 5)
+    assert tr.diverged and "slow controller" in tr.diverged_reason
+    assert all(np.all(np.isfinite(a)) for a in tr.to_dict().values())
+    assert math.isnan(tr.metrics()["settling_time_s"])

@@ -199,7 +199,7 @@ def test_a_too_slow_fast_loop_diverges_cleanly():
     assert tr.fast.t[-1] < tr.diverged_at
 
 
-def test_singular_b_bar_is_a_divergence_not_a_crash():
+def test_a_capsizing_plant_is_a_divergence_not_a_crash():
     # A plant that rolls over: huge destabilising GM; the run stops, arrays finite.
     tr = fshv.Simulator(plant_vessel={"gm_t": -50.0}).run(60, 30)
     assert tr.diverged and "90" in tr.diverged_reason

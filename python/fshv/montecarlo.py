@@ -12,7 +12,6 @@ from __future__ import annotations
 
 import math
 import os
-import sys
 import time
 from typing import Any, Dict, List, Mapping, Optional, Sequence, Tuple, Union
 
@@ -20,6 +19,7 @@ import numpy as np
 
 from . import _core
 from .params import DEFAULTS, Servo, Vessel
+from .progress import Progress
 from .sea import Sea
 from .simulator import METRIC_NAMES, Simulator, Trajectory
 
@@ -171,27 +171,6 @@ def run_chunk(spec: Dict[str, Any], start: int, stop: int, workers: int = 1) -> 
     return _core.run_batch(spec, start, stop, workers)
 
 
-class _Progress:
-    """``[#####.....] 500/1000 runs 12.3 s`` on stderr, rewritten in place."""
-
-    def __init__(self, total: int, enabled: bool, stream: Any = None, width: int = 30) -> None:
-        self.total, self.enabled, self.width = total, enabled, width
-        self.stream = stream if stream is not None else sys.stderr
-        self.t0 = time.perf_counter()
-        self.done = 0
-
-    def update(self, n: int) -> None:
-        self.done += n
-        if not self.enabled:
-            return
-        filled = self.width * self.done // max(self.total, 1)
-        bar = "#" * filled + "." * (self.width - filled)
-        self.stream.write(f"\r[{bar}] {self.done}/{self.total} runs {time.perf_counter() - self.t0:.1f} s")
-        if self.done >= self.total:
-            self.stream.write("\n")
-        self.stream.flush()
-
-
 def _chunks(n: int, size: int) -> List[Tuple[int, int]]:
     return [(a, min(a + size, n)) for a in range(0, n, size)]
 
@@ -285,14 +264,14 @@ def monte_carlo(
     if chunk_size is None:
         chunk_size = max(1, math.ceil(n_runs / 32)) if executor is not None else max(4 * workers, math.ceil(n_runs / 50))
     chunk_size = _positive_int("chunk_size", chunk_size)
-    bar = _Progress(n_runs, bool(progress))
+    bar = Progress(n_runs, bool(progress), unit=" runs")
     parts: Dict[int, Dict[str, Any]] = {}
     if executor is None:
         # Ctrl-C inside a chunk: the Rust side stops its runs and threads within tens of
         # ms and raises KeyboardInterrupt here.
         for a, b in _chunks(n_runs, chunk_size):
             parts[a] = run_chunk(spec, a, b, workers)
-            bar.update(b - a)
+            bar.step(n=b - a)
     else:
         from concurrent.futures import as_completed
 
@@ -301,7 +280,7 @@ def monte_carlo(
             for f in as_completed(futures):
                 a, b = futures[f]
                 parts[a] = f.result()
-                bar.update(b - a)
+                bar.step(n=b - a)
         except BaseException:
             # Ctrl-C or a failed chunk: drop what has not started; chunks already running
             # in other processes finish there on their own.

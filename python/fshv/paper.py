@@ -36,6 +36,7 @@ from .analysis import SEPARATION_WARN, time_scales
 from .params import Gains, Servo, Vessel
 from .scenarios import PAPER_HS, PAPER_WAVE_DIRECTION_DEG, SERVO_DISTURBANCE, paper_sea, perturbed_plant
 from .sea import Sea
+from .progress import Progress
 from .simulator import Simulator, Trajectory
 
 COURSES: Tuple[float, float] = (-30.0, 60.0)
@@ -103,39 +104,6 @@ CLAIMS: Tuple[Claim, ...] = (
     Claim("amplitude", "lower control amplitude", "max |u_c| on both surfaces", ("max_u_c_r", "max_u_c_a")),
     Claim("energy", "less control energy (4b)", "rms u_c on both surfaces", ("rms_u_c_r", "rms_u_c_a")),
 )
-
-
-# ---------------------------------------------------------------- progress ----------
-
-
-class Progress:
-    """A plain-text progress bar on a stream (stderr): ``[#####-----]  50% 5/10 what``.
-
-    Redraws in place on a terminal, one line per step otherwise; ``enabled=False`` is silent."""
-
-    def __init__(self, total: int, enabled: bool = True, stream: Optional[IO[str]] = None, width: int = 30) -> None:
-        self.total, self.done, self.enabled, self.width = max(total, 1), 0, enabled, width
-        self.stream = stream if stream is not None else sys.stderr
-        self.tty = bool(getattr(self.stream, "isatty", lambda: False)())
-        self.t0 = time.perf_counter()
-
-    def step(self, what: str) -> None:
-        self.done = min(self.done + 1, self.total)
-        if not self.enabled:
-            return
-        frac = self.done / self.total
-        bar = "#" * int(round(frac * self.width))
-        line = f"[{bar:<{self.width}}] {frac:4.0%} {self.done}/{self.total} {time.perf_counter() - self.t0:5.1f}s {what}"
-        if self.tty:
-            self.stream.write("\r" + line[:110].ljust(110))
-        else:
-            self.stream.write(line + "\n")
-        self.stream.flush()
-
-    def close(self) -> None:
-        if self.enabled and self.tty:
-            self.stream.write("\n")
-            self.stream.flush()
 
 
 # ---------------------------------------------------------------- measures ----------

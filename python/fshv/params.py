@@ -7,8 +7,11 @@ SI units throughout (m, s, kg, rad, N·m).
 from __future__ import annotations
 
 import dataclasses
+import numbers
 from dataclasses import dataclass
 from typing import Any, Dict, Tuple
+
+import numpy as np
 
 from . import _core
 
@@ -21,9 +24,14 @@ _G = DEFAULTS["gains"]
 Pair = Tuple[float, float]
 
 
+def _is_real(v: Any) -> bool:
+    """A real number (Python's or numpy's), not a bool."""
+    return isinstance(v, numbers.Real) and not isinstance(v, (bool, np.bool_))
+
+
 def _pair(name: str, value: Any) -> Pair:
     """A per-surface value as a (rudder, aileron) tuple of floats (a number means both)."""
-    if isinstance(value, (int, float)) and not isinstance(value, bool):
+    if _is_real(value):
         return (float(value), float(value))
     if isinstance(value, (str, bytes)):
         raise TypeError(f"{name} must be a number or a pair (rudder, aileron), got {value!r}")
@@ -35,19 +43,16 @@ def _pair(name: str, value: Any) -> Pair:
         raise ValueError(f"{name} must have 2 entries (rudder, aileron), got {len(items)}: {value!r}")
     out = []
     for i, v in enumerate(items):
-        if isinstance(v, bool) or not isinstance(v, (int, float)) and not hasattr(v, "__float__"):
+        if not _is_real(v):
             raise TypeError(f"{name}[{i}] must be a real number, got {v!r}")
         out.append(float(v))
     return (out[0], out[1])
 
 
 def _real(name: str, value: Any) -> float:
-    if isinstance(value, bool) or not (isinstance(value, (int, float)) or hasattr(value, "__float__")):
+    if not _is_real(value):
         raise TypeError(f"{name} must be a real number, got {type(value).__name__} {value!r}")
-    try:
-        return float(value)
-    except (TypeError, ValueError):
-        raise TypeError(f"{name} must be a real number, got {value!r}") from None
+    return float(value)
 
 
 class _Params:

@@ -42,6 +42,8 @@ class Sea:
             raise TypeError(f"spectrum must be a str, got {spectrum!r}")
         if isinstance(direction_deg, bool) or not isinstance(direction_deg, (int, float, np.floating, np.integer)):
             raise TypeError(f"direction_deg must be a real number, got {direction_deg!r}")
+        if not math.isfinite(float(direction_deg)):
+            raise ValueError(f"invalid direction_deg = {direction_deg}: must be finite (deg)")
         direction = math.radians(float(direction_deg))
         self._c = _core.sea_components(hs, direction, n_components, seed, spectrum, tp, gamma, bool(scale_to_hs))
         self.hs = float(hs)

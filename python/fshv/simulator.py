@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import numbers
 from typing import Any, Dict, Mapping, Optional, Sequence, Union
 
 import numpy as np
@@ -155,20 +156,37 @@ class Simulator:
         delta_max: Union[None, float, Sequence[float]] = None,
         u_max: Union[None, float, Sequence[float]] = None,
     ) -> None:
-        self.vessel = _coerce(vessel, Vessel, "vessel", default=True)
-        self.servo = _coerce(servo, Servo, "servo", default=True)
-        self.gains = _coerce(gains, Gains, "gains", default=True)
-        self.plant_vessel = _coerce(plant_vessel, Vessel, "plant_vessel")
-        self.plant_servo = _coerce(plant_servo, Servo, "plant_servo")
-        self.wave_geometry = _coerce(wave_geometry, WaveGeometry, "wave_geometry", default=True)
-        self.controller = controller
-        self.slow_dt = slow_dt
-        self.fast_substeps = fast_substeps
-        self.reference_wn = reference_wn
-        self.reference_zeta = reference_zeta
-        self.delta_max = delta_max
-        self.u_max = u_max
-        self._core = _core.Simulator(self.config())
+        for name, value in (("slow_dt", slow_dt), ("reference_wn", reference_wn), ("reference_zeta", reference_zeta)):
+            if isinstance(value, bool) or not isinstance(value, numbers.Real):
+                raise TypeError(f"{name} must be a real number, got {value!r}")
+        if isinstance(fast_substeps, bool) or not isinstance(fast_substeps, numbers.Integral):
+            raise TypeError(f"fast_substeps must be an integer, got {fast_substeps!r}")
+        if not isinstance(controller, str):
+            raise TypeError(f"controller must be a str (\"rise_dob\" or \"state_feedback\"), got {controller!r}")
+        fields = {
+            "vessel": _coerce(vessel, Vessel, "vessel", default=True),
+            "servo": _coerce(servo, Servo, "servo", default=True),
+            "gains": _coerce(gains, Gains, "gains", default=True),
+            "plant_vessel": _coerce(plant_vessel, Vessel, "plant_vessel"),
+            "plant_servo": _coerce(plant_servo, Servo, "plant_servo"),
+            "wave_geometry": _coerce(wave_geometry, WaveGeometry, "wave_geometry", default=True),
+            "controller": controller,
+            "slow_dt": float(slow_dt),
+            "fast_substeps": int(fast_substeps),
+            "reference_wn": float(reference_wn),
+            "reference_zeta": float(reference_zeta),
+            "delta_max": delta_max,
+            "u_max": u_max,
+        }
+        for k, v in fields.items():
+            object.__setattr__(self, k, v)
+        object.__setattr__(self, "_core", _core.Simulator(self.config()))
+
+    def __setattr__(self, name: str, value: Any) -> None:
+        raise AttributeError(f"a Simulator is immutable: use sim.replace({name}=...) for one with another {name}")
+
+    def __delattr__(self, name: str) -> None:
+        raise AttributeError("a Simulator is immutable")
 
     def config(self) -> Dict[str, Any]:
         """The plain-dict configuration the Rust core takes (picklable)."""
@@ -282,7 +300,7 @@ class Simulator:
 
     def __setstate__(self, state: Dict[str, Any]) -> None:
         self.__dict__.update(state)
-        self._core = _core.Simulator(self.config())
+        object.__setattr__(self, "_core", _core.Simulator(self.config()))
 
 
 __all__ = ["Simulator", "Trajectory", "FastLog", "METRIC_NAMES"]

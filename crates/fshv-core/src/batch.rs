@@ -132,6 +132,13 @@ impl SeaDistribution {
             }
             check("sea.gamma", gamma, gamma >= 1.0, "finite and >= 1")?;
         }
+        check("sea.hs (high)", self.hs.1, self.hs.1 <= crate::sea::MAX_HS, "<= 100 (m)")?;
+        // Every draw's sea must be one the sea module accepts: try both ends of the range.
+        for hs in [self.hs.0, self.hs.1] {
+            if hs > 0.0 {
+                Components::equal_energy(self.spectrum.at(hs), hs, self.n_components, 0.0, 0, self.scale_to_hs)?;
+            }
+        }
         Ok(())
     }
 }

@@ -57,7 +57,7 @@ impl fmt::Display for Error {
             }
             Error::Cancelled => write!(f, "cancelled"),
             Error::NonFinite { field, value } => {
-                write!(f, "non-finite measurement {field} = {}", Num(value))
+                write!(f, "non-finite {field} = {}", Num(value))
             }
         }
     }

@@ -141,13 +141,22 @@ impl Spectrum {
     }
 }
 
-/// Quadrature grid of the numerical division: (ω_lo, step, steps).
-const GRID: (f64, f64, usize) = (0.05, (12.0 - 0.05) / 200_000.0, 200_000);
+/// Quadrature grid of the numerical division, scaled to the spectrum's peak ω_p:
+/// (ω_lo, step, steps) over [ω_p/4, 20 ω_p]. Below it the density is < e^-300 of the peak;
+/// above it the ω⁻⁵ tail holds < 1e-5 of m0 (the components divide what the grid holds).
+fn grid(spectrum: &Spectrum) -> (f64, f64, usize) {
+    let wp = match *spectrum {
+        Spectrum::Jonswap { tp, .. } => 2.0 * core::f64::consts::PI / tp,
+        Spectrum::Ittc => 1.0,
+    };
+    const STEPS: usize = 200_000;
+    (0.25 * wp, (20.0 - 0.25) * wp / STEPS as f64, STEPS)
+}
 
-/// Cumulative energy of the (unscaled) density on [`GRID`], and its total.
+/// Cumulative energy of the (unscaled) density on [`grid`], and its total.
 fn cumulative(spectrum: &Spectrum, hs: f64) -> (Vec<f64>, f64) {
-    // Fine enough for 1e-6 relative frequencies; the tails beyond hold < 1e-12 of m0.
-    let (lo, h, steps) = GRID;
+    // Fine enough for 1e-6 relative frequencies.
+    let (lo, h, steps) = grid(spectrum);
     let mut cum = Vec::with_capacity(steps + 1);
     let mut acc = 0.0;
     let mut prev = spectrum.density(hs, lo);
@@ -190,6 +199,15 @@ pub struct Components {
 impl Components {
     /// Checks lengths and values: equal lengths ≤ [`MAX_COMPONENTS`], ω > 0, a ≥ 0, all finite.
     pub fn new(omega: Vec<f64>, amplitude: Vec<f64>, phase: Vec<f64>, direction: Vec<f64>) -> Result<Self> {
+        let c = Self { omega, amplitude, phase, direction };
+        c.validate()?;
+        Ok(c)
+    }
+
+    /// The checks of [`Components::new`] (the fields are public: a struct built by hand is
+    /// checked again when a run uses it).
+    pub fn validate(&self) -> Result<()> {
+        let (omega, amplitude, phase, direction) = (&self.omega, &self.amplitude, &self.phase, &self.direction);
         let n = omega.len();
         for (name, len) in [("amplitude", amplitude.len()), ("phase", phase.len()), ("direction", direction.len())] {
             if len != n {
@@ -211,7 +229,7 @@ impl Components {
             check("components.phase", phase[j], true, "finite (rad)")?;
             check("components.direction", direction[j], true, "finite (rad)")?;
         }
-        Ok(Self { omega, amplitude, phase, direction })
+        Ok(())
     }
 
     /// Equal-energy components of `spectrum` at significant height `hs` (m), all
@@ -229,7 +247,8 @@ impl Components {
         check("n_components", n as f64, n >= 1 && n <= MAX_COMPONENTS, "between 1 and 100000")?;
         check("direction", direction, true, "finite")?;
         if let Spectrum::Jonswap { tp, gamma } = spectrum {
-            check("tp", tp, tp > 0.0, "finite and > 0 (s)")?;
+            // ω_p·20 (the grid's end) must stay below MAX_OMEGA
+            check("tp", tp, tp >= 1e-3 && tp <= 1e4, "finite and between 0.001 and 10000 (s)")?;
             check("gamma", gamma, gamma >= 1.0, "finite and >= 1")?;
         }
         if hs == 0.0 {
@@ -298,7 +317,7 @@ impl Components {
 /// Energy medians of N equal-energy bands of a spectrum, by quadrature of E(ω).
 fn numeric_medians(spectrum: &Spectrum, hs: f64, n: usize) -> Vec<f64> {
     let (cum, total) = cumulative(spectrum, hs);
-    let (lo, h, _) = GRID;
+    let (lo, h, _) = grid(spectrum);
     let mut out = Vec::with_capacity(n);
     let mut i = 0;
     for j in 1..=n {
@@ -327,39 +346,37 @@ const TRIG_LIMIT: f64 = 1.0e6;
 /// components: Cody–Waite reduction by π in three parts (fdlibm's 33+33+53-bit split of
 /// π/2, doubled; n·P1 and n·P2 are exact for |n| < 2^20), so r ∈ [−π/2, π/2] and
 /// sin x = (−1)^n sin r, cos x = (−1)^n cos r, the sign set by a bit operation; then
-/// Taylor polynomials on [−π/2, π/2], truncated below 2e-17 (one polynomial per call, no
-/// quadrant selection). Within 4e-16 of `std` for |x| ≤ [`TRIG_LIMIT`].
+/// near-minimax polynomials on [−π/2, π/2] (one polynomial per call, no quadrant
+/// selection). Within 4e-16 of `std` for |x| ≤ [`TRIG_LIMIT`].
 mod trig {
     const INV_PI: f64 = f64::from_bits(0x3FD4_5F30_6DC9_C883); // 1/π
     const P1: f64 = f64::from_bits(0x4009_21FB_5440_0000); // first 33 bits of π
     const P2: f64 = f64::from_bits(0x3DE0_B461_1A60_0000); // next 33 bits
     const P3: f64 = f64::from_bits(0x3BB3_198A_2E03_7073); // π − P1 − P2
     const TOINT: f64 = 6_755_399_441_055_744.0; // 1.5 · 2^52: adding it rounds to an integer
-    /// (−1)^k / (2k+1)!, k = 1..10: the next term is below 1.2e-18 at π/2.
-    const S: [f64; 10] = [
-        -1.0 / 6.0,
-        1.0 / 120.0,
-        -1.0 / 5040.0,
-        1.0 / 362_880.0,
-        -1.0 / 39_916_800.0,
-        1.0 / 6_227_020_800.0,
-        -1.0 / 1_307_674_368_000.0,
-        1.0 / 355_687_428_096_000.0,
-        -1.0 / 121_645_100_408_832_000.0,
-        1.0 / 51_090_942_171_709_440_000.0,
+    /// sin r = r + r·z·S(z), z = r²: a Chebyshev fit of (sin r / r − 1)/z on
+    /// [0, (π/2)²] in 40-digit arithmetic (tools: mpmath.chebyfit), degree 17 in r; its
+    /// own error is 1e-18, below the rounding of the evaluation (≤ 1 ulp).
+    const S: [f64; 8] = [
+        -0.16666666666666666,
+        0.008333333333333316,
+        -0.00019841269841254974,
+        2.7557319219163234e-06,
+        -2.5052107616996182e-08,
+        1.6058977312464087e-10,
+        -7.643970296798572e-13,
+        2.7314447669863995e-15,
     ];
-    /// (−1)^k / (2k)!, k = 1..10: the next term is below 1.8e-17 at π/2.
-    const C: [f64; 10] = [
-        -1.0 / 2.0,
-        1.0 / 24.0,
-        -1.0 / 720.0,
-        1.0 / 40_320.0,
-        -1.0 / 3_628_800.0,
-        1.0 / 479_001_600.0,
-        -1.0 / 87_178_291_200.0,
-        1.0 / 20_922_789_888_000.0,
-        -1.0 / 6_402_373_705_728_000.0,
-        1.0 / 2_432_902_008_176_640_000.0,
+    /// cos r = 1 + z·C(z): the same fit of (cos r − 1)/z, degree 16 in r, error 2e-17.
+    const C: [f64; 8] = [
+        -0.5,
+        0.04166666666666634,
+        -0.0013888888888860709,
+        2.4801587292446213e-05,
+        -2.755731776732053e-07,
+        2.0876630867422994e-09,
+        -1.1464689885720029e-11,
+        4.6276759850181716e-14,
     ];
 
     /// (r, sign bit of (−1)^n) with x = r + nπ, |r| ≤ π/2 (for |x| ≤ TRIG_LIMIT).
@@ -376,7 +393,7 @@ mod trig {
     pub(super) fn sin(x: f64) -> f64 {
         let (r, sign) = reduce(x);
         let z = r * r;
-        let p = S[0] + z * (S[1] + z * (S[2] + z * (S[3] + z * (S[4] + z * (S[5] + z * (S[6] + z * (S[7] + z * (S[8] + z * S[9]))))))));
+        let p = S[0] + z * (S[1] + z * (S[2] + z * (S[3] + z * (S[4] + z * (S[5] + z * (S[6] + z * S[7]))))));
         f64::from_bits((r + r * z * p).to_bits() ^ sign)
     }
 
@@ -385,7 +402,7 @@ mod trig {
     pub(super) fn cos(x: f64) -> f64 {
         let (r, sign) = reduce(x);
         let z = r * r;
-        let p = C[0] + z * (C[1] + z * (C[2] + z * (C[3] + z * (C[4] + z * (C[5] + z * (C[6] + z * (C[7] + z * (C[8] + z * C[9]))))))));
+        let p = C[0] + z * (C[1] + z * (C[2] + z * (C[3] + z * (C[4] + z * (C[5] + z * (C[6] + z * C[7]))))));
         f64::from_bits((1.0 + z * p).to_bits() ^ sign)
     }
 }
@@ -425,6 +442,7 @@ impl WaveField {
     /// For a (validated) plant and geometry.
     pub fn new(c: &Components, geo: &WaveGeometry, plant: &VesselModel<f64>) -> Result<Self> {
         geo.validate()?;
+        c.validate()?;
         let u0 = plant.p.u0;
         let n = c.len();
         let mut f = WaveField { n, b: *plant.b(), avx2: has_avx2(), ..Default::default() };
@@ -657,7 +675,10 @@ mod tests {
         let c = Components::equal_energy(Spectrum::Ittc, 2.0, 53, 0.4, 8, true).unwrap();
         let plant = VesselModel::new(Vessel::TABLE1).unwrap();
         let fast = WaveField::new(&c, &WaveGeometry::DEFAULT, &plant).unwrap();
-        println!("AVX2 path in use: {}", fast.avx2);
+        assert_eq!(fast.avx2, has_avx2(), "the AVX2 build is used exactly when the CPU has AVX2");
+        if !fast.avx2 {
+            println!("this CPU has no AVX2: only the portable path is exercised");
+        }
         let portable = fast.clone().without_avx2();
         let mut rng = ChaCha8Rng::seed_from_u64(1);
         for _ in 0..2000 {

@@ -29,6 +29,8 @@ pub const CANCEL_EVERY: usize = 2048;
 
 /// Most slow ticks one run may take (duration / slow_dt).
 pub const MAX_TICKS: usize = 200_000_000;
+/// Most fast substeps one run may take (bounds its run time: about 3 minutes).
+pub const MAX_SUBSTEPS: f64 = 1e10;
 /// Most slow-rate samples one log may hold (≈ 200 B each); decimate beyond.
 pub const MAX_LOGGED: usize = 5_000_000;
 /// Most fast-rate samples one fast log may hold (≈ 56 B each).
@@ -387,6 +389,8 @@ impl Simulator {
         check("duration", o.duration, o.duration > 0.0, "finite and > 0 (s)")?;
         let n = ticks(o.duration, self.cfg.slow_dt);
         check("duration", o.duration, n <= MAX_TICKS, "at most 200 million slow ticks (duration / slow_dt)")?;
+        let substeps = n as f64 * self.cfg.fast_substeps as f64;
+        check("duration", o.duration, substeps <= MAX_SUBSTEPS, "at most 1e10 fast substeps (duration / slow_dt * fast_substeps)")?;
         o.disturbance.validate()?;
         let i = &o.initial;
         check("initial.roll", i.roll, i.roll.abs() < core::f64::consts::FRAC_PI_2, "finite and within ±90° (rad)")?;
@@ -472,23 +476,17 @@ impl Simulator {
             fl.u_c.truncate(keep);
         }
         log.metrics = acc.finish();
+        if log.diverged_at.is_some() {
+            // a run that stopped early has not settled, whatever its last samples did
+            log.metrics.settling_time_s = f64::NAN;
+        }
         Ok(log)
     }
 }
 
 fn prefix_plant(e: Error) -> Error {
     match e {
-        Error::Invalid { field, value, expected } => Error::Invalid {
-            field: match field.strip_prefix("vessel.") {
-                Some(_) => plant_name(field),
-                None => match field.strip_prefix("servo.") {
-                    Some(_) => plant_name(field),
-                    None => field,
-                },
-            },
-            value,
-            expected,
-        },
+        Error::Invalid { field, value, expected } => Error::Invalid { field: plant_name(field), value, expected },
         Error::Singular { what, det } => Error::Singular { what: plant_name(what), det },
         other => other,
     }
@@ -800,8 +798,10 @@ impl<'a, T: Real> Engine<'a, T> {
             return Ok((sample, None));
         }
         plant.vessel_step().map_err(|e| Stop { t, reason: format!("plant: {e}") })?;
-        let _ = self.refm.step(self.course);
         let t1 = plant.tick_time();
+        if let Err(e) = self.refm.step(self.course) {
+            return Ok((sample, Some(Stop { t: t1, reason: format!("reference model: {e}") })));
+        }
         let (xn, (z1, z2)) = (plant.state(), plant.flaps());
         let finite = xn.iter().chain(z1.iter()).chain(z2.iter()).all(|v| v.is_finite());
         let stop = if !finite {
@@ -823,7 +823,7 @@ impl<'a, T: Real> Engine<'a, T> {
 /// ```
 ///
 /// per surface, the coefficients being RK4's own (obtained by running its stages on unit
-/// inputs). The same scheme as [`servo_rk4`] in another order of operations: a third of
+/// inputs). The same scheme as RK4 written out (the tests' `servo_rk4`) in another order of operations: a third of
 /// the arithmetic on the simulator's latency-bound fast path.
 #[derive(Debug, Clone, Copy, PartialEq)]
 struct ServoStep {
@@ -869,9 +869,10 @@ impl ServoStep {
     }
 }
 
-/// One RK4 step of T_f of the servo with u_c held and d2 at the stage times.
-#[inline(always)]
-pub fn servo_rk4(
+/// One RK4 step of T_f of the servo with u_c held and d2 at the stage times, as MODEL.md
+/// §9 writes it: the oracle of [`ServoStep`].
+#[cfg(test)]
+fn servo_rk4(
     servo: &Servo,
     dist: &ServoDisturbance,
     z1: Vector2<f64>,

@@ -220,11 +220,14 @@ fn int_of(obj: &Bound<'_, PyAny>, field: &str) -> PyResult<usize> {
     if obj.is_instance_of::<pyo3::types::PyBool>() || obj.is_instance_of::<pyo3::types::PyFloat>() {
         return Err(PyTypeError::new_err(format!("{field} must be an integer, got {}", short_repr(obj))));
     }
-    let v: i64 = obj
-        .extract()
+    let index = obj
+        .call_method0("__index__")
         .map_err(|_| PyTypeError::new_err(format!("{field} must be an integer, got {}", short_repr(obj))))?;
-    if v < 0 {
-        return Err(PyValueError::new_err(format!("invalid {field} = {v}: must be >= 0")));
+    let v: i128 = index
+        .extract()
+        .map_err(|_| PyValueError::new_err(format!("invalid {field} = {}: far too large", short_repr(obj))))?;
+    if v < 0 || v > (1i128 << 53) {
+        return Err(PyValueError::new_err(format!("invalid {field} = {v}: must be >= 0 and <= 2**53")));
     }
     Ok(v as usize)
 }
@@ -280,7 +283,7 @@ fn defaults(py: Python<'_>) -> PyResult<Bound<'_, PyDict>> {
     sea.set_item("n_components", fshv_core::sea::DEFAULT_N_COMPONENTS)?;
     sea.set_item("seed", 0u64)?;
     sea.set_item("spectrum", "ittc")?;
-    sea.set_item("jonswap_gamma", 3.3)?;
+    sea.set_item("jonswap_gamma", JONSWAP_GAMMA)?;
     d.set_item("sea", sea)?;
     let lim = PyDict::new(py);
     lim.set_item("max_components", fshv_core::sea::MAX_COMPONENTS)?;
@@ -337,9 +340,23 @@ fn components_to_py<'py>(py: Python<'py>, c: Components) -> Arrays4<'py> {
     )
 }
 
+/// JONSWAP's default peakedness.
+const JONSWAP_GAMMA: f64 = 3.3;
+
+/// Refuses JONSWAP's parameters with the ITTC spectrum, where they would be ignored.
+fn ittc_takes_no_shape(tp: Option<f64>, gamma: f64, prefix: &str) -> PyResult<()> {
+    if let Some(tp) = tp {
+        return Err(PyValueError::new_err(format!("{prefix}tp = {tp} applies to spectrum=\"jonswap\" only; the ITTC spectrum has Hs alone")));
+    }
+    if gamma != JONSWAP_GAMMA {
+        return Err(PyValueError::new_err(format!("{prefix}gamma = {gamma} applies to spectrum=\"jonswap\" only; the ITTC spectrum has Hs alone")));
+    }
+    Ok(())
+}
+
 fn spectrum_of(name: &str, tp: Option<f64>, gamma: f64, hs: f64) -> PyResult<Spectrum> {
     match name {
-        "ittc" | "pm" => Ok(Spectrum::Ittc),
+        "ittc" | "pm" => ittc_takes_no_shape(tp, gamma, "").map(|_| Spectrum::Ittc),
         "jonswap" => {
             // Without tp: the ITTC spectrum's peak period for this Hs.
             let tp = tp.unwrap_or_else(|| fshv_core::sea::ittc_peak_period(hs));
@@ -594,10 +611,10 @@ fn sea_distribution_of(obj: &Bound<'_, PyAny>) -> PyResult<SeaDistribution> {
             let tp = get(&d, "tp")?.map(|v| float_of(&v, "sea.tp")).transpose()?;
             let gamma = match get(&d, "gamma")? {
                 Some(v) => float_of(&v, "sea.gamma")?,
-                None => 3.3,
+                None => JONSWAP_GAMMA,
             };
             match name.as_str() {
-                "ittc" | "pm" => SeaSpectrum::Ittc,
+                "ittc" | "pm" => ittc_takes_no_shape(tp, gamma, "sea.").map(|_| SeaSpectrum::Ittc)?,
                 "jonswap" => SeaSpectrum::Jonswap { tp, gamma },
                 other => return Err(PyValueError::new_err(format!("sea.spectrum = {other:?} is unknown: use \"ittc\" or \"jonswap\""))),
             }

@@ -61,6 +61,10 @@ impl<T: Real> ReferenceModel<T> {
         check("reference_wn", to_f64(wn), wn > T::zero(), "finite and > 0 (rad/s)")?;
         check("reference_zeta", to_f64(zeta), zeta > T::zero(), "finite and > 0")?;
         check("slow_dt", to_f64(ts), ts > T::zero(), "finite and > 0 (s)")?;
+        // RK4 of T_s must be stable for the filter's fastest pole, ω·max(1, ζ + √(ζ² − 1)).
+        let fastest = if zeta > T::one() { wn * (zeta + (zeta * zeta - T::one()).sqrt()) } else { wn };
+        let wt = fastest * ts;
+        check("reference_wn", to_f64(wn), wt.is_finite() && wt <= c::<T>(2.5), "small enough that its fastest pole times slow_dt is <= 2.5 (RK4's stability)")?;
         let k = c::<T>(2.0) * zeta + T::one();
         Ok(Self { a0: wn * wn * wn, a1: k * wn * wn, a2: k * wn, ts, x: [T::zero(); 3] })
     }
@@ -143,6 +147,10 @@ mod tests {
     fn refuses_bad_parameters_and_inputs() {
         assert!(ReferenceModel::new(0.0, 1.0, 0.01).is_err());
         assert!(ReferenceModel::new(0.35, f64::NAN, 0.01).is_err());
+        assert!(ReferenceModel::new(1e300, 1.0, 0.01).is_err());
+        assert!(ReferenceModel::new(251.0, 1.0, 0.01).is_err());
+        assert!(ReferenceModel::new(249.0, 1.0, 0.01).is_ok());
+        assert!(ReferenceModel::new(10.0, 100.0, 0.01).is_err()); // fastest pole ≈ 2000 rad/s
         let mut m = ReferenceModel::new(0.35, 1.0, 0.01).unwrap();
         let before = m;
         assert!(m.step(f64::INFINITY).is_err());
