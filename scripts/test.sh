@@ -15,4 +15,5 @@ cargo test --workspace --exclude fshv-py --quiet
 cargo build --quiet -p fshv-firmware-check --profile firmware --features firmware
 target/firmware/fshv-firmware-check
 cargo build --quiet -p fshv-core --no-default-features
+cargo check --quiet -p fshv-core --benches --examples   # benches and examples still build
 $py -m pytest -q "$@"
