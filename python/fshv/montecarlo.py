@@ -184,14 +184,14 @@ def _positive_int(name: str, value: Any, minimum: int = 1) -> int:
 
 
 #: Most runs one batch may hold (their metrics and draws take ~300 B each).
-MAX_RUNS = 10_000_000
+MAX_BATCH_RUNS = 10_000_000
 _MAX_LOGGED = DEFAULTS["limits"]["max_logged"]
 
 
 def _check_memory(n_runs: int, duration: float, slow_dt: float, decimate: int) -> None:
     """Refuses batches whose results would not fit a laptop's memory, saying what to change."""
-    if n_runs > MAX_RUNS:
-        raise ValueError(f"invalid n_runs = {n_runs}: at most {MAX_RUNS} runs per batch; split the study over several seeds")
+    if n_runs > MAX_BATCH_RUNS:
+        raise ValueError(f"invalid n_runs = {n_runs}: at most {MAX_BATCH_RUNS} runs per batch; split the study over several seeds")
     if decimate > 0:
         ticks = math.ceil(float(duration) / slow_dt - 1e-9)
         samples = n_runs * (ticks // decimate + 1)
