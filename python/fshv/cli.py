@@ -12,7 +12,7 @@ from typing import Dict, List, Optional, Sequence
 from . import montecarlo
 from .scenarios import SERVO_DISTURBANCE, perturbed_plant
 from .sea import Sea
-from .simulator import Simulator
+from .simulator import METRIC_NAMES, Simulator
 
 
 def _table(rows: Dict[str, Dict[str, float]], keys: Sequence[str]) -> str:
@@ -36,19 +36,7 @@ def demo(out: str = "fshv_demo.png", course: float = 60.0, duration: float = 60.
         sim = Simulator(controller=ctl, plant_vessel=pv, plant_servo=ps)
         trajs[ctl] = sim.run(course, duration, sea=sea, servo_disturbance=dist)
     elapsed = time.perf_counter() - t0
-    keys = [
-        "rms_heading_error_deg",
-        "max_heading_error_deg",
-        "rms_roll_deg",
-        "max_roll_deg",
-        "max_delta_r_deg",
-        "max_delta_a_deg",
-        "rms_u_c_r",
-        "rms_u_c_a",
-        "settling_time_s",
-        "steady_rms_heading_error_deg",
-        "diverged",
-    ]
+    keys = [k for k in METRIC_NAMES if k not in ("final_heading_error_deg", "duration_s")] + ["diverged"]
     print(f"fshv demo: {course:g} deg course change, {duration:g} s, Hs = {hs:g} m ITTC sea (50 components),")
     print(f"perturbed plant and servo bias d2 = {dist} rad/s^2; two runs in {elapsed * 1e3:.0f} ms\n")
     print(_table({k: v.metrics() for k, v in trajs.items()}, keys))

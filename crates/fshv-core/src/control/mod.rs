@@ -116,20 +116,7 @@ impl Gains<f64> {
     };
     /// Eq. (79) as printed, k1(0) = 0, k1_max = 100, default baseline gains (MODEL.md §10).
     /// Diverges with this servo: kept for study.
-    pub const PAPER: Gains<f64> = Gains {
-        alpha1: 40.0,
-        alpha2: 28.0,
-        alpha3: 15.45,
-        beta: 12.81,
-        k1_0: 0.0,
-        k1_max: 100.0,
-        c1: [6.75, 5.41],
-        c2: [7.56, 4.89],
-        eps: 0.0214,
-        l: [1352.0, 835.0],
-        kp_sf: 2.25,
-        kd_sf: 3.0,
-    };
+    pub const PAPER: Gains<f64> = Gains { alpha1: 40.0, alpha2: 28.0, beta: 12.81, k1_0: 0.0, ..Self::DEFAULT };
 }
 
 impl Default for Gains<f64> {
