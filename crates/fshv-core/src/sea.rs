@@ -421,7 +421,7 @@ fn has_avx2() -> bool {
 
 /// Components prepared for fast evaluation of the wave incidences at the vessel
 /// (per-component constants hoisted out of the time loop, structure of arrays padded to
-/// a multiple of [`LANES`] with inert components of zero gain).
+/// a multiple of the SIMD block width with inert components of zero gain).
 #[derive(Debug, Clone, Default)]
 pub struct WaveField {
     n: usize,
@@ -474,7 +474,7 @@ impl WaveField {
 
     /// [κ_R α_R, κ_A α_A] at time `t` (s), position (X, Y) (m) and heading ψ (rad).
     ///
-    /// Blocks of [`LANES`] components with a branch-free sine/cosine that LLVM
+    /// Blocks of four components with a branch-free sine/cosine that LLVM
     /// vectorises; within a few 1e-16 of [`WaveField::incidence_reference`] relative to
     /// Σ|terms| (a block whose phases exceed 1e6 rad uses `std`). On CPUs with AVX2 the
     /// same code runs compiled for AVX2 (4 lanes instead of SSE2's 2): the operations and
