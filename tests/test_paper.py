@@ -222,3 +222,19 @@ def test_cli_paper_with_progress_bar(tmp_path, capsys):
     assert "report:" in cap.out and "lower control amplitude" in cap.out
     assert (tmp_path / "report.md").stat().st_size > 1000
     assert main(["paper", "--out", str(tmp_path / "x"), "--duration", "-1"]) == 2
+
+
+def test_readme_quotes_this_study(study):
+    """The README's summary of the study is this run's: verdicts, divergence time and
+    time-scale separations (so the typed-in tables cannot drift from the code)."""
+    import pathlib
+
+    readme = (pathlib.Path(__file__).resolve().parent.parent / "README.md").read_text(encoding="utf-8")
+    phrase = {"holds": "holds in all 4 cases", "does not hold": "does not hold in any case"}
+    for key in ("convergence", "transient_roll", "precision", "amplitude"):
+        verdict = study.overall[key]
+        assert phrase.get(verdict, verdict) in readme, (key, verdict)
+    for traj in study.paper_gains.values():
+        assert f"after {traj.diverged_at:.2f} s" in readme
+    for name in ("default", "paper"):
+        assert f"{study.time_scales[name]['separation']:.2f}" in readme
