@@ -9,7 +9,7 @@ from typing import Any, Dict, Mapping, Optional, Sequence, Union
 import numpy as np
 
 from . import _core
-from .params import DEFAULTS, Gains, Servo, Vessel, WaveGeometry
+from .params import DEFAULTS, Gains, Servo, Vessel, WaveGeometry, _Params
 from .sea import Sea
 
 _SIM = DEFAULTS["simulator"]
@@ -109,6 +109,13 @@ class Trajectory:
         return f"Trajectory(controller={self.controller!r}, course_deg={self.course_deg:g}, n={len(self)}, t_end={end}{state})"
 
 
+#: The constructor's arguments, in its order (``config()`` and ``replace()`` derive from it).
+_ARGUMENTS = (
+    "vessel", "servo", "gains", "controller", "slow_dt", "fast_substeps", "plant_vessel",
+    "plant_servo", "wave_geometry", "reference_wn", "reference_zeta", "delta_max", "u_max",
+)
+
+
 def _coerce(obj: Any, cls: type, name: str, default: bool = False) -> Any:
     """A parameter object from an instance, a dict of its fields, or None (defaults, or
     None for the plant: the controllers' model)."""
@@ -188,23 +195,13 @@ class Simulator:
     def __delattr__(self, name: str) -> None:
         raise AttributeError("a Simulator is immutable")
 
+    def arguments(self) -> Dict[str, Any]:
+        """The constructor's arguments, as this Simulator holds them."""
+        return {k: getattr(self, k) for k in _ARGUMENTS}
+
     def config(self) -> Dict[str, Any]:
         """The plain-dict configuration the Rust core takes (picklable)."""
-        return {
-            "vessel": self.vessel.to_dict(),
-            "servo": self.servo.to_dict(),
-            "gains": self.gains.to_dict(),
-            "controller": self.controller,
-            "slow_dt": self.slow_dt,
-            "fast_substeps": self.fast_substeps,
-            "plant_vessel": None if self.plant_vessel is None else self.plant_vessel.to_dict(),
-            "plant_servo": None if self.plant_servo is None else self.plant_servo.to_dict(),
-            "wave_geometry": self.wave_geometry.to_dict(),
-            "reference_wn": self.reference_wn,
-            "reference_zeta": self.reference_zeta,
-            "delta_max": self.delta_max,
-            "u_max": self.u_max,
-        }
+        return {k: (v.to_dict() if isinstance(v, _Params) else v) for k, v in self.arguments().items()}
 
     @property
     def fast_dt(self) -> float:
@@ -213,26 +210,10 @@ class Simulator:
 
     def replace(self, **changes: Any) -> "Simulator":
         """A new Simulator with some arguments changed."""
-        kw = {
-            "vessel": self.vessel,
-            "servo": self.servo,
-            "gains": self.gains,
-            "controller": self.controller,
-            "slow_dt": self.slow_dt,
-            "fast_substeps": self.fast_substeps,
-            "plant_vessel": self.plant_vessel,
-            "plant_servo": self.plant_servo,
-            "wave_geometry": self.wave_geometry,
-            "reference_wn": self.reference_wn,
-            "reference_zeta": self.reference_zeta,
-            "delta_max": self.delta_max,
-            "u_max": self.u_max,
-        }
-        unknown = set(changes) - set(kw)
+        unknown = set(changes) - set(_ARGUMENTS)
         if unknown:
             raise TypeError(f"unknown Simulator argument(s): {', '.join(sorted(unknown))}")
-        kw.update(changes)
-        return Simulator(**kw)
+        return Simulator(**{**self.arguments(), **changes})
 
     def run(
         self,

@@ -80,15 +80,16 @@ proptest! {
         if let Ok(mut dob) = Dob::new(&p) {
             for (cmd, z1, z2) in &inputs {
                 if let Ok(out) = dob.step(&v(*cmd), &v(*z1), &v(*z2)) {
-                    // finite in, finite out unless the gains themselves overflow
-                    let _ = (out.u_c, out.f2_hat);
+                    prop_assert!(finite2(&out.u_c), "Ok with a non-finite command {:?}", out.u_c);
                 }
             }
             dob.reset();
         }
         if let Ok(mut fb) = ServoFeedback::new(&p) {
             for (cmd, z1, z2) in &inputs {
-                let _ = fb.step(&v(*cmd), &v(*z1), &v(*z2));
+                if let Ok(out) = fb.step(&v(*cmd), &v(*z1), &v(*z2)) {
+                    prop_assert!(finite2(&out.u_c));
+                }
             }
         }
     }
@@ -99,13 +100,17 @@ proptest! {
                                           wn in nasty(), zeta in nasty(), ts in nasty(), cmd in nasty()) {
         if let Ok(mut sf) = StateFeedback::new(kp, kd, v, lim) {
             for y in &ys {
-                let _ = sf.step(y, &Reference { yaw: cmd, yaw_rate: 0.0, yaw_accel: 0.0 });
+                if let Ok(out) = sf.step(y, &Reference { yaw: cmd, yaw_rate: 0.0, yaw_accel: 0.0 }) {
+                    prop_assert!(finite2(&out.delta_cmd));
+                }
             }
         }
         if let Ok(mut m) = ReferenceModel::new(wn, zeta, ts) {
             m.reset(0.0);
             for _ in 0..10 {
-                let _ = m.step(cmd);
+                if let Ok(r) = m.step(cmd) {
+                    prop_assert!(r.yaw.is_finite() && r.yaw_rate.is_finite() && r.yaw_accel.is_finite());
+                }
             }
         }
     }
