@@ -470,9 +470,11 @@ def test_monte_carlo_arguments(n, course, duration, seed, workers, chunk, keep, 
         assert len(r) == n
         for i in range(len(r)):
             only_allowed(r.replay, i)
-        for bad in (-1, len(r), 1.5, "0", None):
+        for bad in (-1, 1.5, "0", None):
             with pytest.raises(ALLOWED):
                 r.replay(bad)
+        with pytest.raises(IndexError, match=f"run {len(r)} is not in this batch"):
+            r.replay(len(r))  # out of range, as a sequence says it
 
 
 def test_monte_carlo_memory_bounds_are_clear():
