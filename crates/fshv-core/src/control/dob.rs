@@ -334,6 +334,46 @@ impl<T: Real> Dob<T> {
     }
 }
 
+/// The fast laws' `step_fast` behind a static call: the simulator's substep loop is
+/// compiled once per law. Matching on the law every substep merged the two laws'
+/// outputs through the stack, a store-to-load forwarding that failed every substep in
+/// the Python extension's build (docs/performance.md).
+#[cfg(feature = "std")]
+pub(crate) trait StepFast<T: Real> {
+    fn step_fast(
+        &mut self,
+        delta_cmd: &Vector2<T>,
+        z1: &Vector2<T>,
+        z2: &Vector2<T>,
+    ) -> Result<FastOutput<T>>;
+}
+
+#[cfg(feature = "std")]
+impl<T: Real> StepFast<T> for ServoFeedback<T> {
+    #[inline(always)]
+    fn step_fast(
+        &mut self,
+        cmd: &Vector2<T>,
+        z1: &Vector2<T>,
+        z2: &Vector2<T>,
+    ) -> Result<FastOutput<T>> {
+        ServoFeedback::step_fast(self, cmd, z1, z2)
+    }
+}
+
+#[cfg(feature = "std")]
+impl<T: Real> StepFast<T> for Dob<T> {
+    #[inline(always)]
+    fn step_fast(
+        &mut self,
+        cmd: &Vector2<T>,
+        z1: &Vector2<T>,
+        z2: &Vector2<T>,
+    ) -> Result<FastOutput<T>> {
+        Dob::step_fast(self, cmd, z1, z2)
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -35,6 +35,8 @@ mod reference;
 mod rise;
 mod state_feedback;
 
+#[cfg(feature = "std")]
+pub(crate) use dob::StepFast;
 pub use dob::{Dob, FastOutput, FastParams, ServoFeedback};
 pub use hold::{CommandHold, HoldKind};
 pub use reference::{Reference, ReferenceModel, TurnLimits};

@@ -6,7 +6,7 @@ use super::plant::Ahead;
 use super::{ControllerKind, FastLog, Plant, RunOptions, Sample, SimConfig, Simulator, Stop};
 use crate::control::{
     cast2, CommandHold, Dob, FastOutput, FastParams, Gains, Reference, ReferenceModel, Rise,
-    RiseParams, ServoFeedback, SlowOutput, StateFeedback, TurnLimits, VesselMeasurement,
+    RiseParams, ServoFeedback, SlowOutput, StateFeedback, StepFast, TurnLimits, VesselMeasurement,
 };
 use crate::error::Result;
 use crate::flap_limits::LimitMetrics;
@@ -41,7 +41,8 @@ pub(crate) enum Fast<T: Real> {
 
 impl<T: Real> Fast<T> {
     /// The controller's `step` bit for bit, errors included, by its `step_fast` (one
-    /// finiteness branch a substep).
+    /// finiteness branch a substep); the HIL plant's loop (the simulator's substeps call
+    /// each law's own, [`substeps_measured`]).
     #[inline(always)]
     pub(crate) fn step(
         &mut self,
@@ -240,25 +241,12 @@ impl<'a, T: Real> Engine<'a, T> {
         self.hold.set(slow.delta_cmd);
         let tau = plant.wave_moment();
         let (z1_0, z2_0) = plant.flaps();
-        // one loop per case, so that the path without sensors stays as lean as before
         let mut ahead = None;
-        let first = match self.sensors.as_mut() {
-            Some(sensors) => substeps(
-                plant,
-                &mut self.fast,
-                &self.hold,
-                (t, last),
-                (fast_log, &mut self.u_c_stats, &mut ahead),
-                |z1, z2| measure_fast(sensors, z1, z2),
-            )?,
-            None => substeps(
-                plant,
-                &mut self.fast,
-                &self.hold,
-                (t, last),
-                (fast_log, &mut self.u_c_stats, &mut ahead),
-                |z1, z2| (z1, z2),
-            )?,
+        let io = (fast_log, &mut self.u_c_stats, &mut ahead);
+        let (hold, sensors) = (&self.hold, self.sensors.as_mut());
+        let first = match &mut self.fast {
+            Fast::Dob(law) => substeps_measured(plant, law, hold, (t, last), io, sensors)?,
+            Fast::Fb(law) => substeps_measured(plant, law, hold, (t, last), io, sensors)?,
         };
         let sample = Sample {
             t,
@@ -315,13 +303,36 @@ impl<'a, T: Real> Engine<'a, T> {
     }
 }
 
+/// The look-ahead of the vessel step, filled in by the substeps (waves only).
+type AheadSlot<'s> = &'s mut Option<Ahead>;
+
+/// [`substeps`] of one fast law, with or without the sensor model: one loop per case,
+/// so that the path without sensors stays as lean as before, and one per law, so that no
+/// substep dispatches on the law.
+#[inline(always)]
+fn substeps_measured<T: Real>(
+    plant: &mut Plant<'_>,
+    fast: &mut impl StepFast<T>,
+    hold: &CommandHold<T>,
+    tl: (f64, bool),
+    io: (Option<&mut FastLog>, &mut UcStats, AheadSlot<'_>),
+    sensors: Option<&mut Sensors>,
+) -> core::result::Result<FastOutput<f64>, Stop> {
+    match sensors {
+        Some(sensors) => substeps(plant, fast, hold, tl, io, |z1, z2| {
+            measure_fast(sensors, z1, z2)
+        }),
+        None => substeps(plant, fast, hold, tl, io, |z1, z2| (z1, z2)),
+    }
+}
+
 /// §9 step 2: the m substeps of a tick (only the first on the `last` tick), the fast
 /// controller acting on what `measure` makes of the true (δ, δ̇) and on the substep's
 /// δ_cmd from `hold` (MODEL.md §15); returns the first substep's output.
 #[inline(always)]
 fn substeps<T: Real>(
     plant: &mut Plant<'_>,
-    fast: &mut Fast<T>,
+    fast: &mut impl StepFast<T>,
     hold: &CommandHold<T>,
     (t, last): (f64, bool),
     (fast_log, u_c_stats, ahead): (Option<&mut FastLog>, &mut UcStats, &mut Option<Ahead>),
@@ -350,7 +361,7 @@ type Flaps = (Vector2<f64>, Vector2<f64>);
 #[inline(always)]
 fn substep_loop<T: Real>(
     plant: &mut Plant<'_>,
-    fast: &mut Fast<T>,
+    fast: &mut impl StepFast<T>,
     hold: &CommandHold<T>,
     (t, last, u_c_stats, ahead): (f64, bool, &mut UcStats, &mut Option<Ahead>),
     mut measure: impl FnMut(Vector2<f64>, Vector2<f64>) -> Flaps,
@@ -399,7 +410,7 @@ struct UcStats {
 #[inline(always)]
 fn fast_sample<T: Real>(
     plant: &Plant<'_>,
-    fast: &mut Fast<T>,
+    fast: &mut impl StepFast<T>,
     delta_cmd: Vector2<T>,
     t: f64,
     (measure, log, u_c_stats): &mut (
@@ -411,7 +422,7 @@ fn fast_sample<T: Real>(
     let (z1, z2) = plant.flaps();
     let (m1, m2) = measure(z1, z2);
     let out = fast
-        .step(&delta_cmd, &cast2(&m1), &cast2(&m2))
+        .step_fast(&delta_cmd, &cast2(&m1), &cast2(&m2))
         .map_err(|e| Stop {
             t,
             reason: format!("fast controller: {e}"),
