@@ -348,31 +348,24 @@ pub(crate) trait StepFast<T: Real> {
     ) -> Result<FastOutput<T>>;
 }
 
-#[cfg(feature = "std")]
-impl<T: Real> StepFast<T> for ServoFeedback<T> {
-    #[inline(always)]
-    fn step_fast(
-        &mut self,
-        cmd: &Vector2<T>,
-        z1: &Vector2<T>,
-        z2: &Vector2<T>,
-    ) -> Result<FastOutput<T>> {
-        ServoFeedback::step_fast(self, cmd, z1, z2)
-    }
+/// Each law's `StepFast` is its own `step_fast`.
+macro_rules! step_fast_is_own {
+    ($($law:ident),*) => {$(
+        #[cfg(feature = "std")]
+        impl<T: Real> StepFast<T> for $law<T> {
+            #[inline(always)]
+            fn step_fast(
+                &mut self,
+                cmd: &Vector2<T>,
+                z1: &Vector2<T>,
+                z2: &Vector2<T>,
+            ) -> Result<FastOutput<T>> {
+                $law::step_fast(self, cmd, z1, z2)
+            }
+        }
+    )*};
 }
-
-#[cfg(feature = "std")]
-impl<T: Real> StepFast<T> for Dob<T> {
-    #[inline(always)]
-    fn step_fast(
-        &mut self,
-        cmd: &Vector2<T>,
-        z1: &Vector2<T>,
-        z2: &Vector2<T>,
-    ) -> Result<FastOutput<T>> {
-        Dob::step_fast(self, cmd, z1, z2)
-    }
-}
+step_fast_is_own!(ServoFeedback, Dob);
 
 #[cfg(test)]
 mod tests {
