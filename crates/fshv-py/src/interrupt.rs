@@ -1,7 +1,36 @@
-//! Long runs without the GIL that still answer Ctrl-C (signal polling).
+//! Long runs without the GIL that still answer Ctrl-C (signal polling): a run on the
+//! calling thread, a batch on a helper thread while the calling thread polls.
 use crate::error::*;
 use pyo3::prelude::*;
 use std::sync::atomic::{AtomicBool, Ordering};
+use std::time::{Duration, Instant};
+
+/// How often a run without the GIL takes it back to run Python's signal handlers.
+const SIGNAL_POLL: Duration = Duration::from_millis(20);
+
+/// Runs `work` without the GIL on this thread. `work` asks its `cancel` now and then
+/// (a run: every `CANCEL_EVERY` ticks); at most every 20 ms that takes the GIL to run
+/// Python's signal handlers, and if one raises (Ctrl-C: KeyboardInterrupt) `cancel`
+/// answers true and the exception is raised once `work` has returned. For one run, where
+/// a helper thread ([`detach_interruptible`]) cost 0.2-0.3 ms of a 7 ms run; a 60 s run
+/// never takes the GIL.
+pub(crate) fn detach_polling<T: Send>(
+    py: Python<'_>,
+    work: impl FnOnce(&mut dyn FnMut() -> bool) -> fshv_core::error::Result<T> + Send,
+) -> PyResult<T> {
+    let mut pending: Option<PyErr> = None;
+    let out = py.detach(|| {
+        let mut polled = Instant::now();
+        work(&mut || {
+            if pending.is_none() && polled.elapsed() >= SIGNAL_POLL {
+                polled = Instant::now();
+                pending = Python::attach(|py| py.check_signals()).err();
+            }
+            pending.is_some()
+        })
+    });
+    outcome(out, pending)
+}
 
 /// Runs `work` without the GIL on a helper thread while this thread waits, taking the
 /// GIL every 20 ms to run Python's signal handlers. If one raises (Ctrl-C:
@@ -40,6 +69,11 @@ pub(crate) fn detach_interruptible<T: Send>(
             }
         })
     });
+    outcome(out, pending)
+}
+
+/// A pending Python exception (Ctrl-C) first, then `work`'s own result.
+fn outcome<T>(out: fshv_core::error::Result<T>, pending: Option<PyErr>) -> PyResult<T> {
     match (out, pending) {
         (_, Some(e)) => Err(e),
         (Ok(v), None) => Ok(v),

@@ -12,7 +12,6 @@ use numpy::{PyArray1, PyArray2};
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
-use std::sync::atomic::Ordering;
 
 /// d2 from a dict of its parts, or a (rudder, aileron) bias alone (None: no disturbance).
 pub(crate) fn disturbance_of(obj: Option<&Bound<'_, PyAny>>) -> PyResult<ServoDisturbance> {
@@ -118,10 +117,7 @@ impl PySimulator {
                 None => 0,
             },
         };
-        let log = detach_interruptible(py, |cancel| {
-            self.sim
-                .run_with::<f64>(&o, &sea, &mut || cancel.load(Ordering::Relaxed))
-        })?;
+        let log = detach_polling(py, |cancel| self.sim.run_with::<f64>(&o, &sea, cancel))?;
         log_to_dict(py, log)
     }
 
