@@ -308,8 +308,9 @@ type AheadSlot<'s> = &'s mut Option<Ahead>;
 
 /// [`substeps`] of one fast law, with or without the sensor model: one loop per case,
 /// so that the path without sensors stays as lean as before, and one per law, so that no
-/// substep dispatches on the law.
-#[inline(always)]
+/// substep dispatches on the law. Out of line: `tick` stays small whatever the number of
+/// loops (a 60 s run from Python 6.9 against 7.0-7.2 ms inlined, calm 3.07 against 3.15).
+#[inline(never)]
 fn substeps_measured<T: Real>(
     plant: &mut Plant<'_>,
     fast: &mut impl StepFast<T>,
