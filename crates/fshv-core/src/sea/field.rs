@@ -386,8 +386,20 @@ fn chunk<const M: usize>(
     for v in &arg {
         outside |= u64::from(!(v.abs() <= TRIG_LIMIT));
     }
+    // the sine's argument within ±NO_REDUCTION (long waves: k y_f |s| < π/2) in every
+    // lane: its reduction is the identity and is skipped, bitwise the same sine
+    let mut reduce = 0u64;
+    #[allow(clippy::neg_cmp_op_on_partial_ord)]
+    for v in &arg {
+        reduce |= u64::from(!(v.abs() <= trig::NO_REDUCTION));
+    }
     let (mut ct, mut sn) = ([0.0; M], [0.0; M]);
-    if outside == 0 {
+    if outside == 0 && reduce == 0 {
+        for j in 0..M {
+            ct[j] = trig::cos(theta[j]);
+            sn[j] = trig::sin_small(arg[j]);
+        }
+    } else if outside == 0 {
         for j in 0..M {
             ct[j] = trig::cos(theta[j]);
             sn[j] = trig::sin(arg[j]);

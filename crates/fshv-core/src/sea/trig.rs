@@ -58,6 +58,21 @@ pub(super) fn sin(x: f64) -> f64 {
     f64::from_bits((r + r * z * p).to_bits() ^ sign)
 }
 
+/// Largest |argument| for which the reduction is the identity: x/π rounds to n = 0, so
+/// r = x − 0·P1 − 0·P2 − 0·P3 = x bit for bit (−0 included) and the sign bit is 0.
+pub(super) const NO_REDUCTION: f64 = 1.5; // < π/2, with room for the rounding of x/π
+
+/// [`sin`] for |x| ≤ [`NO_REDUCTION`], without the reduction it does not need there:
+/// bitwise `sin(x)` (tested). Most of a sea's sin(k_j y_f s_j) are such (k_j y_f < π/2:
+/// waves longer than 4 y_f), and the reduction is a seventh of a component's work.
+#[inline(always)]
+pub(super) fn sin_small(x: f64) -> f64 {
+    let z = x * x;
+    let p = S[0]
+        + z * (S[1] + z * (S[2] + z * (S[3] + z * (S[4] + z * (S[5] + z * (S[6] + z * S[7]))))));
+    x + x * z * p
+}
+
 /// cos x for |x| ≤ TRIG_LIMIT.
 #[inline(always)]
 pub(super) fn cos(x: f64) -> f64 {
@@ -92,6 +107,20 @@ mod tests {
             }
         }
         assert!(worst <= 4e-16, "worst absolute deviation {worst:e}");
+        // below NO_REDUCTION the reduction is the identity: sin_small is sin bit for bit
+        let edges = [
+            0.0,
+            -0.0,
+            5e-324,
+            -5e-324,
+            1e-300,
+            NO_REDUCTION,
+            -NO_REDUCTION,
+        ];
+        let draws = (0..200_000).map(|_| (rng.random::<f64>() * 2.0 - 1.0) * NO_REDUCTION);
+        for x in edges.into_iter().chain(draws) {
+            assert_eq!(sin_small(x).to_bits(), sin(x).to_bits(), "sin_small({x:e})");
+        }
         assert_eq!(sin(0.0), 0.0);
         assert_eq!(cos(0.0), 1.0);
     }
