@@ -5,24 +5,34 @@ use pyo3::prelude::*;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::{Duration, Instant};
 
-/// How often a run without the GIL takes it back to run Python's signal handlers.
+/// How often the helper thread of a batch takes the GIL to run Python's signal handlers.
 const SIGNAL_POLL: Duration = Duration::from_millis(20);
 
+/// How often a run on the calling thread does: waiting for the GIL stalls the run itself
+/// (up to the interpreter's 5 ms switch interval when another thread is busy in Python),
+/// so at most a tenth of it, for a Ctrl-C answered within 50 ms.
+const RUN_SIGNAL_POLL: Duration = Duration::from_millis(50);
+
 /// Runs `work` without the GIL on this thread. `work` asks its `cancel` now and then
-/// (a run: every `CANCEL_EVERY` ticks); at most every 20 ms that takes the GIL to run
-/// Python's signal handlers, and if one raises (Ctrl-C: KeyboardInterrupt) `cancel`
-/// answers true and the exception is raised once `work` has returned. For one run, where
-/// a helper thread ([`detach_interruptible`]) cost 0.2-0.3 ms of a 7 ms run; a 60 s run
-/// never takes the GIL.
+/// (a run: every `CANCEL_EVERY` ticks); on the main thread, where Python runs its signal
+/// handlers, that takes the GIL at most every 50 ms to run them, and if one raises
+/// (Ctrl-C: KeyboardInterrupt) `cancel` answers true and the exception is raised once
+/// `work` has returned. Another thread cannot receive signals and never takes the GIL.
+/// For one run, where a helper thread ([`detach_interruptible`]) cost 0.2-0.3 ms of a
+/// 7 ms run; a 60 s run never takes the GIL.
 pub(crate) fn detach_polling<T: Send>(
     py: Python<'_>,
     work: impl FnOnce(&mut dyn FnMut() -> bool) -> fshv_core::error::Result<T> + Send,
 ) -> PyResult<T> {
+    let threading = py.import("threading")?;
+    let on_main = threading
+        .call_method0("current_thread")?
+        .is(&threading.call_method0("main_thread")?);
     let mut pending: Option<PyErr> = None;
     let out = py.detach(|| {
         let mut polled = Instant::now();
         work(&mut || {
-            if pending.is_none() && polled.elapsed() >= SIGNAL_POLL {
+            if on_main && pending.is_none() && polled.elapsed() >= RUN_SIGNAL_POLL {
                 polled = Instant::now();
                 pending = Python::attach(|py| py.check_signals()).err();
             }
@@ -51,7 +61,7 @@ pub(crate) fn detach_interruptible<T: Send>(
                 let _ = tx.send(work(cancel));
             });
             loop {
-                match rx.recv_timeout(std::time::Duration::from_millis(20)) {
+                match rx.recv_timeout(SIGNAL_POLL) {
                     Ok(out) => return out,
                     Err(std::sync::mpsc::RecvTimeoutError::Timeout) => {
                         if pending.is_none() {
