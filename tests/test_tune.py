@@ -3,6 +3,7 @@ executors, resuming (also after an interruption) equals an uninterrupted run, NS
 Pareto front, feasibility, and clear errors."""
 
 import math
+import os
 import sys
 from concurrent.futures import ThreadPoolExecutor
 
@@ -96,6 +97,23 @@ def test_resumed_runs_equal_an_uninterrupted_one(tmp_path):
     assert history(fshv.tune(SF, trials=11, resume=saved, **kw)) == history(full)
     with pytest.raises(ValueError, match="another tuning: n_runs"):
         fshv.tune(SF, trials=11, resume=state, **{**kw, "n_runs": 4})
+
+
+def test_a_resumed_nsga2_front_equals_an_uninterrupted_one(tmp_path):
+    # optuna's NSGA-II sampler holds a lock, which plain pickle refuses
+    kw = dict(
+        **CHEAP,
+        objective=["p95:rms_heading_error_deg", "p95:max_delta_r_deg"],
+        sampler="nsga2",
+        gains=["kp_sf", "kd_sf"],
+        seed=1,
+    )
+    full = fshv.tune(SF, trials=10, **kw)
+    state = str(tmp_path / "nsga2.state")
+    fshv.tune(SF, trials=6, resume=state, **kw)
+    resumed = fshv.tune(SF, trials=10, resume=state, **kw)
+    assert history(resumed) == history(full) and resumed.pareto == full.pareto
+    assert os.listdir(tmp_path) == ["nsga2.state"]  # no temporary left behind
 
 
 def test_an_interrupted_run_resumes_where_it_stopped(tmp_path):

@@ -2,8 +2,10 @@
 
 from __future__ import annotations
 
+import contextlib
 import os
 import pickle
+import threading
 from typing import Any, Dict, List, Optional
 
 from ._objectives import Evaluation, _optuna, evaluate_gains
@@ -245,16 +247,35 @@ class TuneResult:
 _STATE_FORMAT = "fshv.tune/1"
 
 
+_LOCKS = (type(threading.Lock()), type(threading.RLock()))
+
+
+class _StatePickler(pickle.Pickler):
+    """Pickles a sampler with its locks as fresh ones (optuna's NSGA-II sampler holds a
+    ``threading.Lock``, which pickle refuses; the lock carries no state of the search)."""
+
+    def reducer_override(self, obj: Any) -> Any:
+        if isinstance(obj, _LOCKS):
+            return (threading.RLock if isinstance(obj, _LOCKS[1]) else threading.Lock, ())
+        return NotImplemented
+
+
 def _save_state(path: str, fingerprint: Dict[str, Any], study: Any) -> None:
-    """The completed trials and the sampler (with its random state), written atomically."""
+    """The completed trials and the sampler (with its random state), written atomically:
+    a failed write leaves the previous state file as it was and no temporary file."""
     optuna = _optuna()
     done = [t for t in study.trials if t.state == optuna.trial.TrialState.COMPLETE]
     blob = {"format": _STATE_FORMAT, "fingerprint": fingerprint, "trials": done}
     blob["sampler"] = study.sampler
     tmp = f"{path}.tmp"
-    with open(tmp, "wb") as f:
-        pickle.dump(blob, f)
-    os.replace(tmp, path)
+    try:
+        with open(tmp, "wb") as f:
+            _StatePickler(f).dump(blob)
+        os.replace(tmp, path)
+    except BaseException:
+        with contextlib.suppress(OSError):
+            os.unlink(tmp)
+        raise
 
 
 def _load_state(path: str, fingerprint: Dict[str, Any]) -> Dict[str, Any]:
