@@ -75,8 +75,16 @@ def test_rise_against_the_baseline_on_common_draws():
     for k in c.a.params:
         np.testing.assert_array_equal(c.a.params[k], c.b.params[k])
     other = fshv.monte_carlo(16, 60.0, 10.0, sea=SEA, simulator=SF, seed=4, progress=False)
-    with pytest.raises(ValueError, match="same draws"):
+    with pytest.raises(ValueError, match="same draws: seed = 3 in a, 4 in b"):
         compare_results(c.a, other)
+    # the same seas but another manoeuvre, or nominal plants: not pairs either
+    kw = dict(sea=SEA, simulator=SF, seed=3, progress=False)
+    turn = fshv.monte_carlo(16, 30.0, 10.0, uncertainty=UNC, **kw)
+    with pytest.raises(ValueError, match="same draws: course"):
+        compare_results(c.a, turn)
+    nominal = fshv.monte_carlo(16, 60.0, 10.0, **kw)
+    with pytest.raises(ValueError, match="same draws: uncertainty"):
+        compare_results(c.a, nominal)
 
 
 def test_compare_is_identical_for_any_workers_and_executor():

@@ -199,6 +199,30 @@ def _metric_list(metrics: Optional[Sequence[str]]) -> List[str]:
     return names
 
 
+# what makes two batches' runs pairs: the same draws (seed, sea, uncertainty, servo
+# disturbance) of the same manoeuvre; the controllers' configuration and the log's
+# decimation may differ
+_PAIRED_SPEC = ("course", "duration", "seed", "sea", "uncertainty", "servo_disturbance")
+
+
+def _check_paired(a: MonteCarloResult, b: MonteCarloResult) -> None:
+    """Refuses batches whose runs are not pairs, naming what differs."""
+    for k in _PAIRED_SPEC:
+        if a.spec.get(k) != b.spec.get(k):
+            raise ValueError(
+                f"a and b were not run on the same draws: {k} = {a.spec.get(k)!r} in a, "
+                f"{b.spec.get(k)!r} in b"
+            )
+    if not np.array_equal(a.run_index, b.run_index):
+        raise ValueError(
+            f"a and b hold different runs ({len(a)} and {len(b)}; a partial store?): "
+            "compare batches of the same runs"
+        )
+    for k in ("hs", "direction_deg", "phase_seed"):
+        if k in a.params and not np.array_equal(a.params[k], b.params[k], equal_nan=True):
+            raise ValueError(f"a and b were not run on the same draws: their {k} differ")
+
+
 def compare_results(
     a: MonteCarloResult,
     b: MonteCarloResult,
@@ -212,7 +236,9 @@ def compare_results(
     Parameters
     ----------
     a, b : MonteCarloResult
-        The batches; their draws (sea states, phases) must be the same.
+        The batches: the same runs of the same manoeuvre on the same draws (course,
+        duration, seed, sea, uncertainty and servo disturbance alike; the controllers
+        and the log's decimation may differ).
     metrics : sequence of str, optional
         Default: every metric of ``fshv.METRIC_NAMES`` with a direction (:func:`better`).
     n_boot : int, optional
@@ -228,14 +254,10 @@ def compare_results(
     Raises
     ------
     ValueError
-        The draws differ, or an unknown metric.
+        The runs are not pairs (naming what differs), or an unknown metric.
     """
     names = _metric_list(metrics)
-    if len(a) != len(b) or any(
-        k in a.params and not np.array_equal(a.params[k], b.params[k], equal_nan=True)
-        for k in ("hs", "direction_deg", "phase_seed")
-    ):
-        raise ValueError("a and b were not run on the same draws (same n_runs, seed, sea)")
+    _check_paired(a, b)
     da, db = a.metrics["diverged"] > 0, b.metrics["diverged"] > 0
     out = {
         m: paired(
