@@ -168,6 +168,13 @@ def test_load_and_save_round_trip_complete_and_partial_stores(reference, tmp_pat
     part = fshv.MonteCarloResult.load(p)
     assert len(part) == 8 and part.missing == 4
     assert part.run_index.tolist() == [0, 1, 2, 3, 8, 9, 10, 11]
+    # rows by run index, as draw and replay take them
+    assert part.row(8) == pytest.approx(reference.row(8), nan_ok=True, rel=0, abs=0)
+    assert part.to_pandas().index.tolist() == part.run_index.tolist()
+    with pytest.raises(IndexError, match="run 5 is not in this batch"):
+        part.row(5)
+    with pytest.raises(ValueError, match="i"):
+        part.row(-1)
     sel = part.run_index.astype(int)
     for k in reference.metrics:
         assert part.metrics[k].tobytes() == reference.metrics[k][sel].tobytes()

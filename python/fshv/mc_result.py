@@ -238,7 +238,8 @@ class MonteCarloResult:
         return "\n".join(lines)
 
     def to_pandas(self):
-        """One row per run: the drawn parameters, then the metrics (needs pandas)."""
+        """One row per run, indexed by the run's index in the batch (``run_index``): the
+        drawn parameters, then the metrics (needs pandas)."""
         try:
             import pandas as pd
         except ImportError:  # pragma: no cover - depends on the environment
@@ -246,9 +247,7 @@ class MonteCarloResult:
                 "MonteCarloResult.to_pandas() needs pandas: pip install pandas"
             ) from None
         cols = {**self.params, **self.metrics, "diverged_at": self.diverged_at}
-        df = pd.DataFrame(cols)
-        df.index.name = "run"
-        return df
+        return pd.DataFrame(cols, index=pd.Index(self.run_index, name="run"))
 
     def plot(
         self,
@@ -298,11 +297,16 @@ class MonteCarloResult:
         ``servo_disturbance``, ``spreading`` (as :class:`Sea` takes it, None when
         long-crested) and ``swell`` (``hs``, ``tp``, absolute ``direction_deg``,
         ``phase_seed``; None without one), ``noise_seed`` (the run's sensor noise)."""
+        i = self._position(i)[0]
+        return _core.batch_draw(self.spec, i)
+
+    def _position(self, i: int) -> "tuple[int, int]":
+        """(run index ``i``, its row): a partial store holds only some runs, in order."""
         i = _positive_int("i", i, minimum=0)
         pos = int(np.searchsorted(self.run_index, i))
         if pos >= len(self) or self.run_index[pos] != i:
             raise IndexError(f"run {i} is not in this batch of {len(self)} runs")
-        return _core.batch_draw(self.spec, i)
+        return i, pos
 
     def replay(self, i: int, **run_options: Any) -> Trajectory:
         """Run ``i`` again with full logging through the plain :meth:`Simulator.run`: its
@@ -348,8 +352,11 @@ class MonteCarloResult:
         )
 
     def row(self, i: int) -> Dict[str, float]:
-        """Run ``i``'s metrics as a dict (the shape of :meth:`Trajectory.metrics`)."""
-        return {k: float(v[i]) for k, v in self.metrics.items()}
+        """Run ``i``'s metrics as a dict (the shape of :meth:`Trajectory.metrics`); ``i`` is
+        the run's index in the batch, as for :meth:`draw` and :meth:`replay` (in a partial
+        store not the row: see ``run_index``)."""
+        pos = self._position(i)[1]
+        return {k: float(v[pos]) for k, v in self.metrics.items()}
 
     def __repr__(self) -> str:
         return f"MonteCarloResult(controller={self.controller!r}, runs={len(self)}, diverged={self.n_diverged})"
