@@ -222,6 +222,16 @@ def test_trajectories_are_stored_long_format_and_restored(tmp_path):
         batch(6, store=d)
 
 
+def test_a_numpy_servo_disturbance_is_stored_as_the_same_batch(tmp_path):
+    d = tmp_path / "s"
+    stored = batch(4, store=d, servo_disturbance=np.array([0.1, -0.1]))
+    plain = batch(4, servo_disturbance=(0.1, -0.1))
+    same(stored, plain)
+    assert stored.spec["servo_disturbance"] == [0.1, -0.1]
+    # and resumes as the batch it is, given either way
+    same(batch(4, store=d, servo_disturbance=[0.1, -0.1]), plain)
+
+
 def test_another_batch_or_version_is_refused_naming_the_difference(tmp_path):
     d = tmp_path / "s"
     batch(4, store=d)

@@ -27,10 +27,11 @@ def _pyarrow() -> Tuple[Any, Any]:
 
 
 def _jsonable(x: Any) -> Any:
-    """Plain JSON values (tuples as lists, numpy scalars as Python numbers)."""
+    """Plain JSON values (tuples and numpy arrays as lists, numpy scalars as Python
+    numbers)."""
     if isinstance(x, dict):
         return {str(k): _jsonable(v) for k, v in x.items()}
-    if isinstance(x, (list, tuple)):
+    if isinstance(x, (list, tuple, np.ndarray)):
         return [_jsonable(v) for v in x]
     if isinstance(x, np.generic):
         return x.item()

@@ -19,6 +19,7 @@ from typing import Any, Dict, List, Mapping, Optional, Sequence, Tuple, Union
 
 from . import _core
 from . import store as _store
+from ._store_schema import _jsonable
 from .distributions import SERVO_FIELDS, SeaDistribution, SwellDistribution, Uncertainty
 from .distributions import Range as Range  # a public type alias (the CLI uses it)
 from .mc_result import MAIN_METRICS, MonteCarloResult, _positive_int
@@ -187,7 +188,8 @@ def monte_carlo(
         "uncertainty": None if uncertainty is None else uncertainty.to_dict(),
         "course": math.radians(_real("course_deg", course_deg)),  # the binding sees rad
         "duration": duration,
-        "servo_disturbance": servo_disturbance,
+        # plain values (a NumPy pair as a list): the spec is compared and stored as JSON
+        "servo_disturbance": _jsonable(servo_disturbance),
         "seed": seed,
         "decimate": dec,
     }
