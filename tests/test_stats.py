@@ -271,3 +271,14 @@ def test_the_function_and_its_module_have_different_names():
     assert inspect.isfunction(fshv.compare) and inspect.ismodule(fshv.comparison)
     assert fshv.compare is fshv.comparison.compare and fshv.Comparison is fshv.comparison.Comparison
     assert fshv.comparison.verdict is verdict
+
+
+def test_the_diverged_metric_is_compared_on_every_pair():
+    a = fshv.monte_carlo(6, 60.0, 3.0, sea=SEA, simulator=RISE, seed=2, progress=False)
+    b = fshv.monte_carlo(6, 60.0, 3.0, sea=SEA, simulator=SF, seed=2, progress=False)
+    a.metrics["diverged"] = np.array([1, 1, 0, 0, 0, 0], dtype=a.metrics["diverged"].dtype)
+    c = compare_results(a, b, ["diverged", "rms_roll_deg"], n_boot=200)
+    p = c.paired["diverged"]
+    assert p.n == 6 and p.n_excluded == 0 and p.mean_diff == pytest.approx(2 / 6)
+    assert p == c.divergence
+    assert c.paired["rms_roll_deg"].n_excluded == 2  # the other metrics leave them out

@@ -259,8 +259,13 @@ def compare_results(
     names = _metric_list(metrics)
     _check_paired(a, b)
     da, db = a.metrics["diverged"] > 0, b.metrics["diverged"] > 0
+    # divergence itself is compared on every pair (the other metrics leave out the pairs
+    # where a run diverged, which would leave this one without any)
+    div = paired("diverged", da, db, n_boot=n_boot, seed=seed)
     out = {
-        m: paired(
+        m: div
+        if m == "diverged"
+        else paired(
             m,
             a.metrics[m],
             b.metrics[m],
@@ -271,7 +276,6 @@ def compare_results(
         )
         for m in names
     }
-    div = paired("diverged", da, db, n_boot=n_boot, seed=seed)
     return Comparison(a, b, out, div)
 
 
