@@ -469,7 +469,7 @@ def test_a_dask_worker_killed_mid_chunk_is_retried_and_changes_nothing(tmp_path,
     same(r, fshv.MonteCarloResult.load(d))
 
 
-def test_cli_store_resumes_and_prints_what_it_skipped(tmp_path, capsys):
+def test_cli_store_resumes_and_reports_what_it_took_from_the_store(tmp_path, capsys):
     from fshv.cli import main
 
     args = ["montecarlo", "--duration", "2", "--n-components", "5", "--no-progress"]
@@ -478,7 +478,6 @@ def test_cli_store_resumes_and_prints_what_it_skipped(tmp_path, capsys):
     assert "skipping" not in capsys.readouterr().out
     assert main([*args, "--runs", "10", "--store", str(d)]) == 0
     out = capsys.readouterr().out
-    assert f"store {d}: 6 of 10 runs already stored, skipping them" in out
     assert "rise_dob: 10 runs (6 from the store, 4 run now)" in out
     assert main([*args, "--runs", "10", "--store", str(e)]) == 0
     same(fshv.MonteCarloResult.load(e), fshv.MonteCarloResult.load(d))
@@ -487,4 +486,5 @@ def test_cli_store_resumes_and_prints_what_it_skipped(tmp_path, capsys):
     assert sorted(p.name for p in c.iterdir()) == ["rise_dob", "state_feedback"]
     assert len(fshv.MonteCarloResult.load(c / "state_feedback")) == 4
     assert main([*args, "--runs", "4", "--seed", "3", "--store", str(e)]) == 2
-    assert "seed=0, this batch has seed=3" in capsys.readouterr().err
+    out, err = capsys.readouterr()
+    assert "seed=0, this batch has seed=3" in err and "from the store" not in out

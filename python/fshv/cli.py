@@ -303,9 +303,8 @@ def montecarlo(a: argparse.Namespace) -> int:
         store, done = None, 0
         if a.store is not None:
             store = os.path.join(a.store, ctl) if a.compare else a.store
+            # reported once the batch has accepted the store (it may be another batch's)
             done = stored_runs(store, a.runs)
-            if done:
-                print(f"store {store}: {done} of {a.runs} runs already stored, skipping them")
         t0 = time.perf_counter()
         r = monte_carlo(
             a.runs,

@@ -467,7 +467,8 @@ def writing(store: Optional[Store], n_runs: int) -> Iterator[None]:
 
 def stored_runs(path: "os.PathLike[str] | str", n_runs: int) -> int:
     """How many of runs ``0..n_runs`` the store at ``path`` holds, from its part names
-    (0 if there is no store yet); for the CLI's "skipped" line before the batch starts.
+    (0 if there is no store yet); for the CLI's report of what the batch took from the
+    store, once the batch has accepted it.
 
     Parameters
     ----------
