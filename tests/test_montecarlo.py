@@ -207,6 +207,12 @@ def test_bad_arguments_raise_value_errors_naming_them(kwargs, match):
         batch(n, duration=duration, **kwargs)
 
 
+def test_a_surface_own_uncertainty_wins_over_both_surfaces_in_any_order():
+    for fields in ({"a2_r": 0.5, "a2": 0.1}, {"a2": 0.1, "a2_r": 0.5}):
+        servo = fshv.Uncertainty(fields=fields).to_dict()["servo"]
+        assert (servo["a2_r"], servo["a2_a"]) == (0.5, 0.1), fields
+
+
 def test_bad_distributions_raise_value_errors_naming_the_field():
     with pytest.raises(ValueError, match=r"sea.hs \(high\) = 1"):
         fshv.SeaDistribution(hs=(2.0, 1.0))

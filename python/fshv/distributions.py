@@ -218,7 +218,8 @@ class Uncertainty:
     standard deviation (``"normal"``, clamped at 3σ) of every vessel field; ``servo`` the
     same for the servo's a2 and b2 per surface; ``fields`` overrides single fields, e.g.
     ``{"n_delta_r": 0.3, "u0": 0.0, "a2_r": 0.2}`` (vessel names, or ``a2_r``, ``a2_a``,
-    ``b2_r``, ``b2_a``; ``a2``/``b2`` for both surfaces). ``servo_disturbance``: an extra
+    ``b2_r``, ``b2_a``; ``a2``/``b2`` for both surfaces, a surface's own key winning over
+    them in any order). ``servo_disturbance``: an extra
     random d2 bias per surface, rad/s², of that half-width (or σ): a number or a pair.
     Fields whose nominal value is 0 stay 0. Widths are numbers: 0 is no uncertainty, and
     None (for ``vessel``, ``servo`` or a field) is refused with a TypeError, not read as
@@ -250,8 +251,12 @@ class Uncertainty:
         """The plain dict the Rust core takes: every field's width."""
         vessel = {name: self.vessel for name in Vessel.__dataclass_fields__}
         servo = {name: self.servo for name in SERVO_FIELDS}
-        for name, rel in self.fields.items():
-            if name in ("a2", "b2"):
+        # "a2"/"b2" (both surfaces) first: a surface's own key ("a2_r") wins whatever the
+        # order the fields were given in
+        both = ("a2", "b2")
+        ordered = sorted(self.fields.items(), key=lambda kv: kv[0] not in both)
+        for name, rel in ordered:
+            if name in both:
                 servo[f"{name}_r"] = servo[f"{name}_a"] = rel
             elif name in servo:
                 servo[name] = rel
