@@ -176,6 +176,8 @@ def test_constraints_divergence_and_fresh_draws(tmp_path):
     r = fshv.tune(SF, **kw, constraints={"p95:max_delta_r_deg": 6.0}, gains=["kp_sf", "kd_sf"])
     for h in r.history.rows:
         assert h["feasible"] == (h["p95:max_delta_r_deg"] <= 6.0 and h["n_diverged"] == 0)
+        # a broken metric constraint keeps the objective (History's doc)
+        assert math.isfinite(h["value"]) or h["n_diverged"] > 0
     assert r.tuning.objectives[0] == min(h["value"] for h in r.history.rows if h["feasible"])
     assert r.fresh.objectives[0] != r.tuning.objectives[0]
     assert r.fresh.result.spec["seed"] == r.fresh_seed == 1

@@ -15,8 +15,10 @@ from .simulator import Simulator
 
 class History:
     """Every trial of a tuning run, one dict per trial: ``trial``, the searched gains,
-    ``value`` (or ``value_0``, ``value_1``: the objectives, NaN when infeasible),
-    ``feasible``, ``n_diverged`` and each constraint's statistic and violation."""
+    ``value`` (or ``value_0``, ``value_1``: the objectives; NaN when they were not
+    evaluated: a run diverged or a time-scale bound was violated), ``feasible`` (False
+    also for a trial that breaks a metric constraint, which keeps its objective values),
+    ``n_diverged`` and each constraint's statistic and violation."""
 
     def __init__(self, rows: List[Dict[str, Any]]) -> None:
         self.rows = rows
