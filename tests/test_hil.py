@@ -190,6 +190,12 @@ def test_the_python_codec_refuses_what_the_server_refuses():
     f = encode(SENSORS, 5, tuple(float(i) for i in range(9)))
     assert len(f) == 92 and decode(f) == (SENSORS, 5, tuple(float(i) for i in range(9)))
     assert len(encode(HELLO, 0)) == 20 and len(encode(U_C, 1, (0.0, 1.0))) == 36
+    for seq, err in ((-1, ValueError), (2**64, ValueError), (1.0, TypeError), (True, TypeError)):
+        with pytest.raises(err, match="seq"):
+            encode(U_C, seq, (0.0, 1.0))
+    with pytest.raises(TypeError, match="values must be numbers"):
+        encode(U_C, 1, ("a", 1.0))
+    assert encode(U_C, np.uint64(2**64 - 1), (0.0, 1.0)) == encode(U_C, 2**64 - 1, (0.0, 1.0))
     for bad in (f[:19], f + b"\0", f[:-1] + b"\0", encode(U_C, 1, (math.nan, 0.0))):
         with pytest.raises(ValueError, match="not an fshv HIL frame"):
             decode(bad)

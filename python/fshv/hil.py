@@ -18,6 +18,7 @@ simulator's own controllers (f64) as firmware against a server; :func:`encode` a
 
 from __future__ import annotations
 
+import operator
 import struct
 import zlib
 from typing import Any, Dict, Mapping, Optional, Sequence, Tuple, Union
@@ -60,7 +61,8 @@ def encode(kind: int, seq: int, values: Sequence[float] = ()) -> bytes:
     seq : int
         The sequence number (a command carries the one of the sensor frame it answers).
     values : sequence of float
-        The payload: 0, 2 or 9 values by kind.
+        The payload: 0, 2 or 9 values by kind. Non-finite values are encoded as given
+        (the server refuses such a frame: a way to test that it does).
 
     Returns
     -------
@@ -70,7 +72,10 @@ def encode(kind: int, seq: int, values: Sequence[float] = ()) -> bytes:
     Raises
     ------
     ValueError
-        When the kind is unknown or the number of values does not match it.
+        When the kind is unknown, ``seq`` is outside 0 … 2⁶⁴ − 1, or the number of
+        values does not match the kind.
+    TypeError
+        When ``seq`` is not an integer or a value is not a number.
 
     Examples
     --------
@@ -82,7 +87,19 @@ def encode(kind: int, seq: int, values: Sequence[float] = ()) -> bytes:
     n = PAYLOAD_LEN[kind]
     if len(values) * 8 != n:
         raise ValueError(f"kind {kind} carries {n // 8} values, got {len(values)}")
-    body = _HEADER.pack(MAGIC, VERSION, kind, n, seq) + struct.pack(f"<{n // 8}d", *values)
+    if isinstance(seq, bool):
+        raise TypeError(f"seq must be an integer, got {seq!r}")
+    try:
+        seq = operator.index(seq)  # int and NumPy integers
+    except TypeError:
+        raise TypeError(f"seq must be an integer, got {seq!r}") from None
+    if not 0 <= seq < 2**64:
+        raise ValueError(f"invalid seq = {seq}: must be in 0 ... 2**64 - 1")
+    try:
+        payload = struct.pack(f"<{n // 8}d", *values)
+    except struct.error:
+        raise TypeError(f"values must be numbers, got {tuple(values)!r}") from None
+    body = _HEADER.pack(MAGIC, VERSION, kind, n, seq) + payload
     return body + _CRC.pack(zlib.crc32(body))
 
 
