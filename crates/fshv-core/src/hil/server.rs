@@ -24,6 +24,7 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::{Duration, Instant};
 
 pub use super::session::{replay, PlantLoop, Record, Stepper};
+use super::stats::PeriodHistogram;
 pub use super::stats::{Counters, Report, Timing};
 
 /// Which loop the client runs, and so what a step is and what it commands.
@@ -269,7 +270,8 @@ impl PlantServer {
                 0
             }),
         });
-        let mut periods: Vec<f64> = Vec::with_capacity(lp.steps() as usize + 1);
+        // bounded memory: a session without a record may run for days
+        let mut periods = PeriodHistogram::new();
         let mut out = [0u8; MAX_FRAME_LEN];
         let mut hold = [0.0f64; 2];
         let mut silent = 0;
@@ -357,18 +359,10 @@ impl PlantServer {
         rep.counters.fast_refused = lp.fast_refused();
         rep.timing.elapsed_s = t0.elapsed().as_secs_f64();
         rep.timing.period_s = period;
-        rep.timing.samples = periods.len() as u64;
-        periods.sort_by(f64::total_cmp);
-        let rank = |q: f64| -> f64 {
-            if periods.is_empty() {
-                return f64::NAN;
-            }
-            let i = ((q * periods.len() as f64).ceil() as usize).clamp(1, periods.len());
-            periods[i - 1]
-        };
-        rep.timing.p50_s = rank(0.5);
-        rep.timing.p99_s = rank(0.99);
-        rep.timing.max_s = periods.last().copied().unwrap_or(f64::NAN);
+        rep.timing.samples = periods.len();
+        rep.timing.p50_s = periods.quantile(0.5);
+        rep.timing.p99_s = periods.quantile(0.99);
+        rep.timing.max_s = periods.max();
         rep.record = record;
         Ok(rep)
     }

@@ -51,9 +51,10 @@ pub struct Timing {
     pub period_s: f64,
     /// Periods measured (frames sent − 1).
     pub samples: u64,
-    /// Median period, s.
+    /// Median period, s (from bins 1.1 % wide: within 0.55 %, whatever the session's
+    /// length).
     pub p50_s: f64,
-    /// 99th percentile of the period, s.
+    /// 99th percentile of the period, s (binned as `p50_s`).
     pub p99_s: f64,
     /// Longest period, s.
     pub max_s: f64,
@@ -78,4 +79,108 @@ pub struct Report {
     pub timing: Timing,
     /// Frames and commands, when [`ServerOptions::record`](super::server::ServerOptions::record).
     pub record: Option<Record>,
+}
+
+/// The periods of a session in bounded memory, however long it runs: counts in
+/// log-spaced bins 2^(1/64) wide (1.1 %) from 1 ns to 2^40 ns (≈ 18 min; shorter and
+/// longer periods count in the end bins), 20 KiB. A quantile is its bin's geometric
+/// centre, within 0.55 % of the exact one and clamped to the exact min and max.
+#[derive(Debug, Clone)]
+pub(crate) struct PeriodHistogram {
+    bins: Vec<u64>,
+    n: u64,
+    min: f64,
+    max: f64,
+}
+
+impl PeriodHistogram {
+    const PER_OCTAVE: f64 = 64.0;
+    const OCTAVES: usize = 40;
+    const FLOOR_S: f64 = 1e-9;
+
+    pub(crate) fn new() -> Self {
+        Self {
+            bins: vec![0; Self::OCTAVES * Self::PER_OCTAVE as usize],
+            n: 0,
+            min: f64::INFINITY,
+            max: f64::NEG_INFINITY,
+        }
+    }
+
+    pub(crate) fn push(&mut self, period_s: f64) {
+        let top = self.bins.len() - 1;
+        let x = (period_s / Self::FLOOR_S).log2() * Self::PER_OCTAVE;
+        // NaN and periods below the floor count in the first bin (`as` saturates)
+        let i = (x.max(0.0) as usize).min(top);
+        self.bins[i] += 1;
+        self.n += 1;
+        self.min = self.min.min(period_s);
+        self.max = self.max.max(period_s);
+    }
+
+    /// Periods counted.
+    pub(crate) fn len(&self) -> u64 {
+        self.n
+    }
+
+    /// The longest period, s (NaN when none).
+    pub(crate) fn max(&self) -> f64 {
+        if self.n == 0 {
+            f64::NAN
+        } else {
+            self.max
+        }
+    }
+
+    /// The q-quantile (the ⌈q n⌉-th smallest period), s; NaN when none.
+    pub(crate) fn quantile(&self, q: f64) -> f64 {
+        if self.n == 0 {
+            return f64::NAN;
+        }
+        let rank = ((q * self.n as f64).ceil() as u64).clamp(1, self.n);
+        let mut seen = 0;
+        for (i, c) in self.bins.iter().enumerate() {
+            seen += c;
+            if seen >= rank {
+                let centre = Self::FLOOR_S * ((i as f64 + 0.5) / Self::PER_OCTAVE).exp2();
+                return centre.clamp(self.min, self.max);
+            }
+        }
+        self.max
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::PeriodHistogram;
+
+    #[test]
+    fn quantiles_are_within_a_bin_of_the_exact_ones() {
+        let mut h = PeriodHistogram::new();
+        assert!(h.quantile(0.5).is_nan() && h.max().is_nan());
+        // 0.5 ms periods with a tail of late ones, as a real-time session has
+        let mut periods: Vec<f64> = (0..10_000)
+            .map(|i| 5e-4 * (1.0 + 1e-3 * (i % 97) as f64) + if i % 50 == 0 { 2e-3 } else { 0.0 })
+            .collect();
+        for &p in &periods {
+            h.push(p);
+        }
+        periods.sort_by(f64::total_cmp);
+        for q in [0.01, 0.5, 0.9, 0.99, 1.0] {
+            let exact = periods[((q * 1e4) as usize).clamp(1, 10_000) - 1];
+            let got = h.quantile(q);
+            assert!(
+                (got / exact - 1.0).abs() < 0.0055,
+                "q {q}: {got} vs {exact}"
+            );
+        }
+        assert_eq!(h.max(), periods[9_999]);
+        assert_eq!(h.len(), 10_000);
+        // out of range, zero and NaN periods land in the end bins without a panic
+        for p in [0.0, -1.0, f64::NAN, 1e-12, 1e6] {
+            h.push(p);
+        }
+        assert_eq!(h.len(), 10_005);
+        assert!(h.quantile(0.5) > 4e-4 && h.quantile(0.5) < 6e-4);
+    }
 }
