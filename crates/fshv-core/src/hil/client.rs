@@ -101,6 +101,8 @@ pub struct Firmware {
     /// Fast rate: the fast loop's δ_cmd at each substep.
     hold: CommandHold<f64>,
     u_c: Vector2<f64>,
+    /// The last tick whose slow loop ran (None before the first frame).
+    last_tick: Option<u64>,
     /// Samples a controller refused (its last command held).
     pub refused: u64,
 }
@@ -120,22 +122,36 @@ impl Firmware {
             delta_cmd: Vector2::zeros(),
             hold: CommandHold::new(sim.config().command_hold, sim.config().fast_substeps),
             u_c: Vector2::zeros(),
+            last_tick: None,
             refused: 0,
         })
     }
 
-    /// The command answering the sensor frame of step `seq`.
+    /// The command answering the sensor frame of step `seq`. The slow loop runs at the
+    /// first frame of each tick that comes (the tick's first substep, unless that frame
+    /// was lost), and the reference advances by the ticks elapsed since the last one
+    /// (one, unless frames were lost), so that it keeps the plant's time.
     pub fn answer(&mut self, seq: u64, s: &Sensors) -> Body {
-        let (tick, first) = match self.rate {
-            Rate::Slow => (seq, true),
-            Rate::Fast => (seq / self.m, seq % self.m == 0),
+        let tick = match self.rate {
+            Rate::Slow => seq,
+            Rate::Fast => seq / self.m,
         };
-        if first {
-            if tick == 0 {
-                self.refm.reset(s.yaw);
-            } else if self.refm.step(self.course).is_err() {
-                self.refused += 1;
+        if self.last_tick.is_none_or(|last| tick > last) {
+            let elapsed = match self.last_tick {
+                None => {
+                    // the reference starts at the first heading measured, at tick 0
+                    self.refm.reset(s.yaw);
+                    tick
+                }
+                Some(last) => tick - last,
+            };
+            for _ in 0..elapsed {
+                if self.refm.step(self.course).is_err() {
+                    self.refused += 1;
+                    break;
+                }
             }
+            self.last_tick = Some(tick);
             let y = VesselMeasurement {
                 roll: s.roll,
                 yaw: s.yaw,
@@ -203,4 +219,43 @@ pub fn run(client: &mut Client, fw: &mut Firmware) -> io::Result<ClientReport> {
     rep.refused = fw.refused;
     rep.malformed = client.malformed;
     Ok(rep)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn sensors(yaw: f64) -> Sensors {
+        Sensors {
+            roll: 0.0,
+            yaw,
+            roll_rate: 0.0,
+            yaw_rate: 0.0,
+            delta: [0.0; 2],
+            delta_rate: [0.0; 2],
+            t: 0.0,
+        }
+    }
+
+    #[test]
+    fn the_reference_keeps_the_plant_time_when_frames_are_lost() {
+        let sim = Simulator::new(crate::sim::SimConfig::default()).unwrap();
+        for rate in [Rate::Slow, Rate::Fast] {
+            let m = if rate == Rate::Fast { 20 } else { 1 };
+            let (mut all, mut lossy) = (
+                Firmware::new(&sim, 1.0, rate).unwrap(),
+                Firmware::new(&sim, 1.0, rate).unwrap(),
+            );
+            for seq in 0..=50 * m {
+                all.answer(seq, &sensors(0.0));
+                // tick 10 lost whole, and tick 20's first substep
+                if seq / m != 10 && seq != 20 * m {
+                    lossy.answer(seq, &sensors(0.0));
+                }
+            }
+            let (a, b) = (all.refm.output(), lossy.refm.output());
+            assert_eq!(a.yaw.to_bits(), b.yaw.to_bits(), "{rate:?}");
+            assert!(a.yaw > 0.0);
+        }
+    }
 }
