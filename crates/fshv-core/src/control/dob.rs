@@ -277,8 +277,13 @@ impl<T: Real> Dob<T> {
         self.xi = Vector2::zeros();
     }
 
-    /// The current estimate f̂2 for a rate `z2`, without stepping.
+    /// The current estimate f̂2 for a rate `z2`, without stepping: 0 before the first
+    /// step and after [`reset`](Self::reset), as the next step's f̂2 is (ξ then starts at
+    /// −l z2).
     pub fn estimate(&self, z2: &Vector2<T>) -> Vector2<T> {
+        if !self.started {
+            return Vector2::zeros();
+        }
         self.xi + self.l.component_mul(z2)
     }
 
@@ -445,6 +450,24 @@ mod tests {
         let offset = closed_loop(&p, d, Vector2::new(0.02, -0.01), 2000, |_, f| last = f);
         assert!((last - d).norm() < 1e-9 * d.norm(), "{last:?}");
         assert!(offset.norm() < 1e-9, "{offset:?}");
+    }
+
+    #[test]
+    fn the_estimate_is_the_next_step_f2_hat_before_the_first_step_and_after_reset() {
+        let mut dob = Dob::new(&params()).unwrap();
+        let (cmd, z1, z2) = (
+            Vector2::new(0.01, 0.0),
+            Vector2::zeros(),
+            Vector2::new(0.1, -0.05),
+        );
+        for _ in 0..2 {
+            assert_eq!(dob.estimate(&z2), Vector2::zeros());
+            assert_eq!(dob.step(&cmd, &z1, &z2).unwrap().f2_hat, Vector2::zeros());
+            let after = dob.estimate(&z2);
+            assert_eq!(after, dob.step(&cmd, &z1, &z2).unwrap().f2_hat);
+            assert_ne!(after, Vector2::zeros());
+            dob.reset();
+        }
     }
 
     #[test]
