@@ -54,7 +54,7 @@ impl Autopilot {
                                            // at no more than 5°/s (TurnLimits::NONE gives the linear filter of §7).
         let mut reference =
             ReferenceModel::new(0.35, 1.0, ts)?.with_limits(TurnLimits::TYPICAL.cast())?;
-        reference.reset(heading_now);
+        reference.reset(heading_now)?;
         let rise = Rise::new(rp, Vessel::TABLE1.cast())?;
         Ok(Self {
             reference,

@@ -84,7 +84,7 @@ proptest! {
             }
         }
         if let Ok(mut m) = ReferenceModel::new(wn, zeta, ts) {
-            m.reset(0.0);
+            m.reset(0.0).unwrap();
             for _ in 0..10 {
                 if let Ok(r) = m.step(cmd) {
                     prop_assert!(r.yaw.is_finite() && r.yaw_rate.is_finite() && r.yaw_accel.is_finite());
@@ -103,7 +103,7 @@ proptest! {
             Err(_) => prop_assert!(!(good(r_max) && good(a_max)), "refused {r_max:?}, {a_max:?}"),
             Ok(mut m) => {
                 prop_assert!(good(r_max) && good(a_max), "accepted {r_max:?}, {a_max:?}");
-                m.reset(0.0);
+                m.reset(0.0).unwrap();
                 for &cmd in &cmds {
                     let before = m;
                     match m.step(cmd) {

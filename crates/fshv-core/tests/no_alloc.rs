@@ -160,7 +160,7 @@ fn steps<T: Real>(limits: bool) -> [(&'static str, usize); 5] {
         for d in &draws {
             tally(ctl.refm.step(d[0]).is_ok());
         }
-        ctl.refm.reset(T::zero());
+        ctl.refm.reset(T::zero()).unwrap();
     });
     assert!(
         ok > 4 * N && err > N / 10,

@@ -136,7 +136,7 @@ fn overflowing_finite_measurement_is_an_error_not_an_infinite_command() {
         Err(Error::NonFinite { .. })
     ));
     // ψ_c − ψ_d overflows f32 when they are far apart.
-    ctl.refm.reset(-3e38);
+    ctl.refm.reset(-3e38).unwrap();
     let before = ctl.refm;
     assert!(matches!(ctl.refm.step(3e38), Err(Error::NonFinite { .. })));
     assert_eq!(ctl.refm, before);

@@ -22,7 +22,7 @@ fn model<T: Real>(limits: TurnLimits<f64>) -> ReferenceModel<T> {
         .unwrap()
         .with_limits(limits.cast())
         .unwrap();
-    m.reset(T::zero());
+    m.reset(T::zero()).unwrap();
     m
 }
 
@@ -159,7 +159,7 @@ fn without_limits_bit_for_bit_as_before() {
     ];
     fn ways<T: Real>() -> [ReferenceModel<T>; 4] {
         let mut old = ReferenceModel::<T>::new(c(0.35), c(1.0), c(TS)).unwrap();
-        old.reset(T::zero());
+        old.reset(T::zero()).unwrap();
         [
             old,
             old.with_limits(TurnLimits::default()).unwrap(),

@@ -144,7 +144,7 @@ fn turn() -> Result<Outcome, Error> {
     let mut dob = Dob::new(&FastParams::from_gains(&g, servo, TS / M as f32))?;
     let limits: TurnLimits<f32> = TurnLimits::TYPICAL.cast();
     let mut refm = ReferenceModel::new(0.35f32, 1.0, TS)?.with_limits(limits)?;
-    refm.reset(0.0);
+    refm.reset(0.0)?;
     let (r_max, a_max) = (
         limits.r_max.unwrap_or(f32::INFINITY),
         limits.a_max.unwrap_or(f32::INFINITY),

@@ -139,7 +139,7 @@ impl<T: Real> TurnLimits<T> {
 /// use fshv_core::control::ReferenceModel;
 ///
 /// let mut m = ReferenceModel::new(0.35f32, 1.0, 0.01)?;
-/// m.reset(0.0); // start at the current heading
+/// m.reset(0.0)?; // start at the current heading
 /// let course = 60f32.to_radians();
 /// for _ in 0..6000 {
 ///     let r = m.step(course)?; // ψ_d, ψ̇_d, ψ̈_d for this tick
@@ -158,7 +158,7 @@ impl<T: Real> TurnLimits<T> {
 ///
 /// let limits: TurnLimits<f32> = TurnLimits::TYPICAL.cast(); // 5°/s, 2°/s²
 /// let mut m = ReferenceModel::new(0.35f32, 1.0, 0.01)?.with_limits(limits)?;
-/// m.reset(0.0);
+/// m.reset(0.0)?;
 /// let course = 350f32.to_radians();
 /// for _ in 0..12_000 {
 ///     let r = m.step(course)?;
@@ -241,9 +241,13 @@ impl<T: Real> ReferenceModel<T> {
         self.limits
     }
 
-    /// Restarts at rest at heading `yaw0` (MODEL.md §7: [ψ(0), 0, 0]).
-    pub fn reset(&mut self, yaw0: T) {
+    /// Restarts at rest at heading `yaw0` (MODEL.md §7: [ψ(0), 0, 0]). Errors (state
+    /// untouched): a non-finite `yaw0` (a sensor glitch at start-up), which would
+    /// otherwise poison every later step.
+    pub fn reset(&mut self, yaw0: T) -> Result<()> {
+        finite("reference yaw0", yaw0)?;
         self.x = [yaw0, T::zero(), T::zero()];
+        Ok(())
     }
 
     /// The reference now, without advancing.
@@ -300,7 +304,7 @@ mod tests {
         // ζ = 1: ω³/(s+ω)³, unit step → 1 − e^{−ωt}(1 + ωt + (ωt)²/2).
         let (wn, ts) = (0.35, 0.01);
         let mut m = ReferenceModel::new(wn, 1.0, ts).unwrap();
-        m.reset(0.0);
+        m.reset(0.0).unwrap();
         let mut worst: f64 = 0.0;
         for k in 0..4000 {
             let r = m.step(1.0).unwrap();
@@ -317,9 +321,23 @@ mod tests {
     }
 
     #[test]
+    fn reset_refuses_a_non_finite_heading_and_keeps_the_state() {
+        let mut m = ReferenceModel::new(0.35, 1.0, 0.01).unwrap();
+        m.reset(0.5).unwrap();
+        m.step(1.0).unwrap();
+        let before = m.output();
+        for bad in [f64::NAN, f64::INFINITY] {
+            let e = m.reset(bad).unwrap_err();
+            assert!(format!("{e}").contains("reference yaw0"), "{e}");
+            assert_eq!(m.output(), before);
+        }
+        assert!(m.step(1.0).is_ok());
+    }
+
+    #[test]
     fn command_is_not_wrapped() {
         let mut m = ReferenceModel::new(0.35, 1.0, 0.01).unwrap();
-        m.reset(0.0);
+        m.reset(0.0).unwrap();
         let c = 350f64.to_radians();
         for _ in 0..10_000 {
             m.step(c).unwrap();

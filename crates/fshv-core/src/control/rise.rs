@@ -94,7 +94,7 @@ impl<T: Real> SlowOutput<T> {
 /// params.delta_max = Some([0.35, 0.35]); // rad
 /// let mut rise = Rise::new(params, Vessel::TABLE1.cast())?;
 /// let mut reference = ReferenceModel::new(0.35f32, 1.0, 0.01)?;
-/// reference.reset(0.0); // the heading now
+/// reference.reset(0.0)?; // the heading now
 ///
 /// let mut delta_cmd = Vector2::zeros();
 /// for tick in 0..100 {

@@ -140,7 +140,9 @@ impl Firmware {
             let elapsed = match self.last_tick {
                 None => {
                     // the reference starts at the first heading measured, at tick 0
-                    self.refm.reset(s.yaw);
+                    if self.refm.reset(s.yaw).is_err() {
+                        self.refused += 1; // not reached: frames carry finite values
+                    }
                     tick
                 }
                 Some(last) => tick - last,

@@ -166,7 +166,7 @@ impl<'a, T: Real> Engine<'a, T> {
     /// A run from the initial state of `o`.
     pub fn new(sim: &'a Simulator, field: &'a WaveField, o: &RunOptions) -> Result<Self> {
         let (slow, fast, mut refm) = sim.controllers::<T>()?;
-        refm.reset(c(o.initial.yaw));
+        refm.reset(c(o.initial.yaw))?;
         let sensors = sim.sensors(o)?;
         Ok(Self {
             plant: Plant::new(sim, field, o)?,
@@ -220,7 +220,10 @@ impl<'a, T: Real> Engine<'a, T> {
                 let y = s.slow(truth);
                 if self.first {
                     // MODEL.md §13: the reference starts at the first measured heading
-                    self.refm.reset(c(y[1]));
+                    self.refm.reset(c(y[1])).map_err(|e| Stop {
+                        t,
+                        reason: format!("reference model: {e}"),
+                    })?;
                 }
                 y
             }

@@ -125,7 +125,7 @@ fn monolithic(cfg: &SimConfig, o: &RunOptions, sea: &Components) -> Vec<f64> {
     let sim = Simulator::new(*cfg).unwrap();
     let field = WaveField::new(sea, &cfg.wave_geometry, &sim.plant).unwrap();
     let (mut slow, mut fast, mut refm) = sim.controllers().unwrap();
-    refm.reset(o.initial.yaw);
+    refm.reset(o.initial.yaw).unwrap();
     let n = ticks(o.duration, cfg.slow_dt);
     let m = cfg.fast_substeps;
     let tf = cfg.slow_dt / m as f64;
