@@ -423,3 +423,20 @@ def test_uncertainty_widths_are_numbers_none_is_refused():
     for kwargs in ({"vessel": None}, {"servo": None}, {"fields": {"u0": None}}):
         with pytest.raises(TypeError, match="must be a real number"):
             fshv.Uncertainty(**kwargs)
+
+
+def test_a_failed_batch_still_closes_its_progress(capsys):
+    from concurrent.futures import Future
+
+    class Failing:
+        """An executor whose every chunk fails (a lost cluster, say)."""
+
+        def submit(self, fn, *args):
+            f = Future()
+            f.set_exception(RuntimeError("worker lost"))
+            return f
+
+    with pytest.raises(RuntimeError, match="worker lost"):
+        fshv.monte_carlo(8, 30.0, 0.1, executor=Failing(), chunk_size=4, progress=True)
+    # off a terminal the bar is a summary line, written when it closes
+    assert "monte_carlo rise_dob: 0 of 8 runs done in" in capsys.readouterr().err

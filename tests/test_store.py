@@ -227,7 +227,7 @@ def test_a_numpy_servo_disturbance_is_stored_as_the_same_batch(tmp_path):
     stored = batch(4, store=d, servo_disturbance=np.array([0.1, -0.1]))
     plain = batch(4, servo_disturbance=(0.1, -0.1))
     same(stored, plain)
-    assert stored.spec["servo_disturbance"] == [0.1, -0.1]
+    assert stored.spec["servo_disturbance"] == (0.1, -0.1)
     # and resumes as the batch it is, given either way
     same(batch(4, store=d, servo_disturbance=[0.1, -0.1]), plain)
 

@@ -17,9 +17,10 @@ import math
 import os
 from typing import Any, Dict, List, Mapping, Optional, Sequence, Tuple, Union
 
+import numpy as np
+
 from . import _core
 from . import store as _store
-from ._store_schema import _jsonable
 from .distributions import SERVO_FIELDS, SeaDistribution, SwellDistribution, Uncertainty
 from .distributions import Range as Range  # a public type alias (the CLI uses it)
 from .mc_result import MAIN_METRICS, MonteCarloResult, _positive_int
@@ -61,6 +62,18 @@ def _check_memory(n_runs: int, duration: float, slow_dt: float, decimate: int) -
                 f"duration = {duration}: at most {_MAX_LOGGED}; pass a larger decimate (now {decimate}), fewer runs, "
                 'or keep="metrics"'
             )
+
+
+def _plain(x: Any) -> Any:
+    """``x`` with its sequences (NumPy arrays included) as tuples and NumPy scalars as
+    Python numbers, so that equal batch specs compare equal however they were given."""
+    if isinstance(x, Mapping):
+        return {k: _plain(v) for k, v in x.items()}
+    if isinstance(x, (list, tuple, np.ndarray)):
+        return tuple(_plain(v) for v in x)
+    if isinstance(x, np.generic):
+        return x.item()
+    return x
 
 
 def monte_carlo(
@@ -188,8 +201,8 @@ def monte_carlo(
         "uncertainty": None if uncertainty is None else uncertainty.to_dict(),
         "course": math.radians(_real("course_deg", course_deg)),  # the binding sees rad
         "duration": duration,
-        # plain values (a NumPy pair as a list): the spec is compared and stored as JSON
-        "servo_disturbance": _jsonable(servo_disturbance),
+        # plain values (pairs as tuples, NumPy ones too): specs are compared and stored
+        "servo_disturbance": _plain(servo_disturbance),
         "seed": seed,
         "decimate": dec,
     }
@@ -225,35 +238,39 @@ def monte_carlo(
         unit="run",
         desc=f"monte_carlo {simulator.controller}",
     )
-    with _store.writing(st, n_runs):
-        if executor is None:
-            # Ctrl-C inside a chunk: the Rust side stops its runs and threads within tens of
-            # ms and raises KeyboardInterrupt here.
-            for a, b in chunks:
-                parts[a] = run_chunk(spec, a, b, workers)
-                if st is not None:
-                    st.write(parts[a])
-                bar.step(n=b - a)
-        else:
-            from concurrent.futures import as_completed
-
-            futures = {executor.submit(run_chunk, spec, a, b, workers): (a, b) for a, b in chunks}
-            try:
-                # chunks are written here, in the client, as they complete: a worker that
-                # dies mid-chunk leaves nothing in the store, and its retry is the same chunk
-                for f in as_completed(futures):
-                    a, b = futures[f]
-                    parts[a] = f.result()
+    try:
+        with _store.writing(st, n_runs):
+            if executor is None:
+                # Ctrl-C inside a chunk: the Rust side stops its runs and threads within tens of
+                # ms and raises KeyboardInterrupt here.
+                for a, b in chunks:
+                    parts[a] = run_chunk(spec, a, b, workers)
                     if st is not None:
                         st.write(parts[a])
                     bar.step(n=b - a)
-            except BaseException:
-                # Ctrl-C or a failed chunk: drop what has not started; chunks already running
-                # in other processes finish there on their own.
-                for f in futures:
-                    f.cancel()
-                raise
-    bar.close()
+            else:
+                from concurrent.futures import as_completed
+
+                futures = {
+                    executor.submit(run_chunk, spec, a, b, workers): (a, b) for a, b in chunks
+                }
+                try:
+                    # chunks are written here, in the client, as they complete: a worker that
+                    # dies mid-chunk leaves nothing in the store, and its retry is the same chunk
+                    for f in as_completed(futures):
+                        a, b = futures[f]
+                        parts[a] = f.result()
+                        if st is not None:
+                            st.write(parts[a])
+                        bar.step(n=b - a)
+                except BaseException:
+                    # Ctrl-C or a failed chunk: drop what has not started; chunks already running
+                    # in other processes finish there on their own.
+                    for f in futures:
+                        f.cancel()
+                    raise
+    finally:
+        bar.close()
     ordered = [parts[a] for a in sorted(parts)]
     return MonteCarloResult._from_parts(
         ordered, spec, simulator, float(course_deg), duration, sea, n_runs

@@ -217,36 +217,38 @@ def operability(
     bar = Progress(
         shape[0] * shape[1], progress, unit="cell", desc=f"operability {simulator.controller}"
     )
-    for i, h in enumerate(hs_v):
-        for j, beta in enumerate(head_v):
-            sea = SeaDistribution(
-                hs=h,
-                direction_deg=wave_direction_deg(course_deg, beta),
-                spectrum=spectrum,
-                n_components=n_components,
-            )
-            r = monte_carlo(
-                n_runs,
-                course_deg,
-                duration,
-                sea=sea,
-                uncertainty=uncertainty,
-                simulator=simulator,
-                seed=seed,
-                workers=workers,
-                executor=executor,
-                progress=False,
-            )
-            alive = r.metrics["diverged"] == 0
-            ok = alive.copy()
-            for k, top in crit.items():
-                meets = alive & (np.nan_to_num(r.metrics[k], nan=np.inf) <= top)
-                by[k][i, j] = float(np.mean(meets)) if len(r) else math.nan
-                ok &= meets
-            frac[i, j] = float(np.mean(ok)) if len(r) else math.nan
-            results[(i, j)] = r
-            bar.step(f"Hs {h:g} m, {beta:g}°")
-    bar.close()
+    try:
+        for i, h in enumerate(hs_v):
+            for j, beta in enumerate(head_v):
+                sea = SeaDistribution(
+                    hs=h,
+                    direction_deg=wave_direction_deg(course_deg, beta),
+                    spectrum=spectrum,
+                    n_components=n_components,
+                )
+                r = monte_carlo(
+                    n_runs,
+                    course_deg,
+                    duration,
+                    sea=sea,
+                    uncertainty=uncertainty,
+                    simulator=simulator,
+                    seed=seed,
+                    workers=workers,
+                    executor=executor,
+                    progress=False,
+                )
+                alive = r.metrics["diverged"] == 0
+                ok = alive.copy()
+                for k, top in crit.items():
+                    meets = alive & (np.nan_to_num(r.metrics[k], nan=np.inf) <= top)
+                    by[k][i, j] = float(np.mean(meets)) if len(r) else math.nan
+                    ok &= meets
+                frac[i, j] = float(np.mean(ok)) if len(r) else math.nan
+                results[(i, j)] = r
+                bar.step(f"Hs {h:g} m, {beta:g}°")
+    finally:
+        bar.close()
     return Operability(hs_v, head_v, crit, frac, by, results, float(course_deg))
 
 

@@ -345,18 +345,20 @@ def tune(
             return out[0] if len(out) == 1 else out
 
         bar = Progress(trials, progress, unit="trial", desc=f"tune {simulator.controller}")
-        bar.step(n=len(state["trials"]) if state else 0)
+        try:
+            bar.step(n=len(state["trials"]) if state else 0)
 
-        def checkpoint(study: Any, trial: Any) -> None:
-            if resume:
-                _save_state(resume, fingerprint, study)
-            bar.step(f"trial {trial.number}")
+            def checkpoint(study: Any, trial: Any) -> None:
+                if resume:
+                    _save_state(resume, fingerprint, study)
+                bar.step(f"trial {trial.number}")
 
-        done = sum(t.state == optuna.trial.TrialState.COMPLETE for t in study.trials)
-        left = trials - done
-        if left > 0:
-            study.optimize(run, n_trials=left, callbacks=[checkpoint], catch=())
-        bar.close()
+            done = sum(t.state == optuna.trial.TrialState.COMPLETE for t in study.trials)
+            left = trials - done
+            if left > 0:
+                study.optimize(run, n_trials=left, callbacks=[checkpoint], catch=())
+        finally:
+            bar.close()
     finally:
         optuna.logging.set_verbosity(verbosity)
     return TuneResult._build(

@@ -181,80 +181,82 @@ def reproduce(
         len(CASES) * len(CONTROLLERS) + 3 + 1 + n_fig + 1 + 1 + (seeds > 0) + (sampling_seeds > 0)
     )
     bar = Progress(n_steps, progress, stream, desc="fshv paper")
-    t_all = time.perf_counter()
-    sea = paper_sea(seed=seed, n_components=n_components)
-    study = Study(out_dir=out_dir, duration=float(duration), seed=seed, sea=sea)
+    try:
+        t_all = time.perf_counter()
+        sea = paper_sea(seed=seed, n_components=n_components)
+        study = Study(out_dir=out_dir, duration=float(duration), seed=seed, sea=sea)
 
-    t0 = time.perf_counter()
-    for case in CASES:
-        for ctl in CONTROLLERS:
-            sim = case.simulator(ctl)
-            study.simulators[(case.key, ctl)] = sim
-            tr = sim.run(
-                case.course_deg,
-                duration,
-                sea=sea,
-                servo_disturbance=case.servo_disturbance,
-                fast_log=True,
-            )
-            study.runs[(case.key, ctl)] = tr
-            study.metrics.setdefault(case.key, {})[ctl] = case_metrics(tr)
-            bar.step(f"run {case.key} {ctl}")
-    _paper_gain_runs(study, bar.step)
-    for course in COURSES:
-        study.default_gains_ref[f"course{course:+g}_sea"] = study.runs[
-            (Case(course, "nominal").key, "rise_dob")
-        ]
-    study.timings["runs_s"] = time.perf_counter() - t0
+        t0 = time.perf_counter()
+        for case in CASES:
+            for ctl in CONTROLLERS:
+                sim = case.simulator(ctl)
+                study.simulators[(case.key, ctl)] = sim
+                tr = sim.run(
+                    case.course_deg,
+                    duration,
+                    sea=sea,
+                    servo_disturbance=case.servo_disturbance,
+                    fast_log=True,
+                )
+                study.runs[(case.key, ctl)] = tr
+                study.metrics.setdefault(case.key, {})[ctl] = case_metrics(tr)
+                bar.step(f"run {case.key} {ctl}")
+        _paper_gain_runs(study, bar.step)
+        for course in COURSES:
+            study.default_gains_ref[f"course{course:+g}_sea"] = study.runs[
+                (Case(course, "nominal").key, "rise_dob")
+            ]
+        study.timings["runs_s"] = time.perf_counter() - t0
 
-    t0 = time.perf_counter()
-    nom = study.nominal_simulator
-    study.time_scales["default"] = time_scales(nom.gains, nom.vessel, nom.servo)
-    study.time_scales["paper"] = time_scales(Gains.paper(), nom.vessel, nom.servo)
-    pv, ps = perturbed_plant()
-    study.time_scales["default_perturbed"] = time_scales(
-        nom.gains, nom.vessel, nom.servo, plant_vessel=pv, plant_servo=ps
-    )
-    study.margins = _margins_section()
-    bar.step("time-scale and margin analysis")
-    for case in CASES:
-        tr = study.runs[(case.key, "rise_dob")]
-        m = study.simulators[(case.key, "rise_dob")].fast_substeps
-        study.servo_lag_s[case.key] = {
-            s: servo_lag(tr, i, fast_substeps=m) for i, s in enumerate(SURFACES)
-        }
-    for claim in CLAIMS:
-        study.verdicts[claim.key] = {
-            case.key: judge(
-                claim,
-                study.metrics[case.key]["rise_dob"],
-                study.metrics[case.key]["state_feedback"],
-            )
-            for case in CASES
-        }
-        study.overall[claim.key] = overall(list(study.verdicts[claim.key].values()))
-    run_realistic(study)
-    bar.step("beyond the paper: the realistic plant")
-    study.timings["analysis_s"] = time.perf_counter() - t0
-    if seeds:
-        study.statistics = claims_over_seeds(
-            seeds, duration=duration, n_components=n_components, seed=seed
+        t0 = time.perf_counter()
+        nom = study.nominal_simulator
+        study.time_scales["default"] = time_scales(nom.gains, nom.vessel, nom.servo)
+        study.time_scales["paper"] = time_scales(Gains.paper(), nom.vessel, nom.servo)
+        pv, ps = perturbed_plant()
+        study.time_scales["default_perturbed"] = time_scales(
+            nom.gains, nom.vessel, nom.servo, plant_vessel=pv, plant_servo=ps
         )
-        bar.step(f"verdicts over {seeds} seeds")
-    if sampling_seeds:
-        study.sampling = sampling_over_seeds(
-            sampling_seeds, duration=duration, n_components=n_components, seed=seed
-        )
-        bar.step(f"sampling effects over {sampling_seeds} seeds")
+        study.margins = _margins_section()
+        bar.step("time-scale and margin analysis")
+        for case in CASES:
+            tr = study.runs[(case.key, "rise_dob")]
+            m = study.simulators[(case.key, "rise_dob")].fast_substeps
+            study.servo_lag_s[case.key] = {
+                s: servo_lag(tr, i, fast_substeps=m) for i, s in enumerate(SURFACES)
+            }
+        for claim in CLAIMS:
+            study.verdicts[claim.key] = {
+                case.key: judge(
+                    claim,
+                    study.metrics[case.key]["rise_dob"],
+                    study.metrics[case.key]["state_feedback"],
+                )
+                for case in CASES
+            }
+            study.overall[claim.key] = overall(list(study.verdicts[claim.key].values()))
+        run_realistic(study)
+        bar.step("beyond the paper: the realistic plant")
+        study.timings["analysis_s"] = time.perf_counter() - t0
+        if seeds:
+            study.statistics = claims_over_seeds(
+                seeds, duration=duration, n_components=n_components, seed=seed
+            )
+            bar.step(f"verdicts over {seeds} seeds")
+        if sampling_seeds:
+            study.sampling = sampling_over_seeds(
+                sampling_seeds, duration=duration, n_components=n_components, seed=seed
+            )
+            bar.step(f"sampling effects over {sampling_seeds} seeds")
 
-    t0 = time.perf_counter()
-    if figures:
-        for name, maker in FIGURE_MAKERS:
-            study.figures.extend(maker(study))
-            bar.step(f"figure {name}")
-    study.timings["figures_s"] = time.perf_counter() - t0
-    study.timings["total_s"] = time.perf_counter() - t_all
-    write_report(study)
-    bar.step("report.md")
-    bar.close()
+        t0 = time.perf_counter()
+        if figures:
+            for name, maker in FIGURE_MAKERS:
+                study.figures.extend(maker(study))
+                bar.step(f"figure {name}")
+        study.timings["figures_s"] = time.perf_counter() - t0
+        study.timings["total_s"] = time.perf_counter() - t_all
+        write_report(study)
+        bar.step("report.md")
+    finally:
+        bar.close()
     return study
