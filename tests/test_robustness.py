@@ -556,3 +556,56 @@ def test_a_controller_failure_is_a_divergence_with_its_reason():
     assert tr.diverged and "slow controller" in tr.diverged_reason
     assert all(np.all(np.isfinite(a)) for a in tr.to_dict().values())
     assert math.isnan(tr.metrics()["settling_time_s"])
+
+
+SWALLOWED_SCRIPT = r"""
+import os, signal, sys
+from concurrent.futures import Future
+import fshv
+from fshv import montecarlo
+
+class Swallow:
+    # Ctrl-C while a finalizer runs: Python prints "Exception ignored in" and drops it
+    def __del__(self):
+        os.kill(os.getpid(), signal.SIGINT)
+        for _ in range(10_000):
+            pass
+
+calls = [0]
+real = montecarlo.run_chunk
+def run_chunk(*args):
+    out = real(*args)
+    calls[0] += 1
+    if calls[0] == 2:
+        Swallow()
+    return out
+
+class Sync:  # an executor that runs each chunk as it is submitted
+    def submit(self, fn, *args):
+        f = Future()
+        f.set_result(fn(*args))
+        return f
+
+montecarlo.run_chunk = run_chunk
+for name, kw in (("loop", {}), ("executor", {"executor": Sync()})):
+    calls[0] = 0
+    try:
+        fshv.monte_carlo(400, 30.0, 0.1, chunk_size=4, workers=1, progress=False, **kw)
+        print(name, "finished", calls[0])
+    except KeyboardInterrupt:
+        print(name, "interrupted", calls[0])
+"""
+
+
+def test_a_ctrl_c_a_finalizer_swallows_still_stops_a_batch():
+    import subprocess
+    import sys
+
+    p = subprocess.run(
+        [sys.executable, "-c", SWALLOWED_SCRIPT], capture_output=True, text=True, timeout=120
+    )
+    assert "Exception ignored" in p.stderr, p.stderr  # the interrupt was swallowed there
+    lines = p.stdout.split("\n")
+    # stopped right after the chunk it was pressed in, not after all 100
+    assert lines[0] == "loop interrupted 2", p.stdout + p.stderr
+    assert lines[1].startswith("executor interrupted"), p.stdout + p.stderr

@@ -399,8 +399,9 @@ def test_sigint_mid_batch_saves_every_finished_chunk_and_says_how_to_resume(tmp_
     try:
         _, err = p.communicate(timeout=60)
     except subprocess.TimeoutExpired:
-        # about 1 in 15 times the binding loses a Ctrl-C (CPython reports it "ignored in
-        # 'tuple'" from inside _core.run_batch; crates/, not the store): press it again
+        # a Ctrl-C raised inside a finalizer is lost ("Exception ignored in"); the batch
+        # latches it and stops after the chunk (test_robustness), so this should not
+        # happen any more: if it does, press it again rather than wait for a million runs
         p.send_signal(signal.SIGINT)
         _, err = p.communicate(timeout=120)
     assert p.returncode != 0 and "KeyboardInterrupt: interrupted: " in err, err

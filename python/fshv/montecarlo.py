@@ -21,6 +21,7 @@ import numpy as np
 
 from . import _core
 from . import store as _store
+from ._interrupt import latched
 from .distributions import SERVO_FIELDS, SeaDistribution, SwellDistribution, Uncertainty
 from .distributions import Range as Range  # a public type alias (the CLI uses it)
 from .mc_result import MAIN_METRICS, MonteCarloResult, _positive_int
@@ -239,7 +240,7 @@ def monte_carlo(
         desc=f"monte_carlo {simulator.controller}",
     )
     try:
-        with _store.writing(st, n_runs):
+        with _store.writing(st, n_runs), latched() as interrupted:
             if executor is None:
                 # Ctrl-C inside a chunk: the Rust side stops its runs and threads within tens of
                 # ms and raises KeyboardInterrupt here.
@@ -248,6 +249,8 @@ def monte_carlo(
                     if st is not None:
                         st.write(parts[a])
                     bar.step(n=b - a)
+                    if interrupted():  # a Ctrl-C a finalizer swallowed
+                        raise KeyboardInterrupt
             else:
                 from concurrent.futures import as_completed
 
@@ -263,6 +266,8 @@ def monte_carlo(
                         if st is not None:
                             st.write(parts[a])
                         bar.step(n=b - a)
+                        if interrupted():
+                            raise KeyboardInterrupt
                 except BaseException:
                     # Ctrl-C or a failed chunk: drop what has not started; chunks already running
                     # in other processes finish there on their own.
