@@ -313,6 +313,14 @@ def test_cli_serves_one_session():
     assert "steps 5 " in out and "applied 5, held 0" in out
 
 
+@pytest.mark.parametrize("hs", ["-1", "nan"])
+def test_cli_refuses_a_bad_sea_instead_of_serving_calm_water(hs, capsys):
+    from fshv.cli import main
+
+    assert main(["hil", "--hs", hs, "--hello-timeout", "0.1"]) == 2
+    assert f"invalid hs = {'NaN' if hs == 'nan' else hs}" in capsys.readouterr().err
+
+
 @pytest.mark.parametrize("sensors", [None, "typical"])
 def test_fmu_run_by_fmpy_matches_the_in_process_plant(tmp_path, sea, sensors):
     """With a sensor model the FMU's outputs are the run's measurements (same seed)."""

@@ -400,7 +400,7 @@ def hil(a: argparse.Namespace) -> int:
     host, _, port = a.listen.rpartition(":")
     if not host or not port.isdigit():
         raise ValueError(f"invalid --listen = {a.listen!r}: must be HOST:PORT")
-    sea = Sea(a.hs, direction_deg=a.direction, n_components=50, seed=a.seed) if a.hs > 0 else None
+    sea = Sea(a.hs, direction_deg=a.direction, n_components=50, seed=a.seed)  # hs 0: calm
     pace = "realtime" if a.realtime else "free" if a.free else "lockstep"
     sensors = Sensors.typical() if a.sensors == "typical" else None
     server = PlantServer(

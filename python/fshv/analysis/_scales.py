@@ -460,7 +460,7 @@ def time_scales(
 
     Notes
     -----
-    The derivation and every assumption are in :mod:`fshv.analysis`'s docstring.
+    The derivation and every assumption are in this module's docstring (``fshv/analysis/_scales.py``).
     """
     setup = _Setup(simulator, gains, vessel, servo, plant_vessel, plant_servo, k1)
     gains, vessel, servo = setup.gains, setup.vessel, setup.servo
