@@ -609,3 +609,13 @@ def test_a_ctrl_c_a_finalizer_swallows_still_stops_a_batch():
     # stopped right after the chunk it was pressed in, not after all 100
     assert lines[0] == "loop interrupted 2", p.stdout + p.stderr
     assert lines[1].startswith("executor interrupted"), p.stdout + p.stderr
+
+
+@pytest.mark.parametrize("bad", [math.inf, -math.inf, math.nan])
+def test_a_non_finite_course_is_named_in_degrees_as_given(bad):
+    for call in (
+        lambda: fshv.Simulator().run(bad, 1.0),
+        lambda: fshv.monte_carlo(2, bad, 1.0, progress=False),
+    ):
+        with pytest.raises(ValueError, match=r"invalid course_deg = .*: must be finite \(deg\)"):
+            call()

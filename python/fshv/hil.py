@@ -24,6 +24,7 @@ import zlib
 from typing import Any, Dict, Mapping, Optional, Sequence, Tuple, Union
 
 from . import _core
+from .params import _course_rad
 from .sea import Sea
 from .simulator import Simulator
 
@@ -373,12 +374,9 @@ def run_client(
     ValueError
         When a value is out of range.
     """
-    import math
 
     host, port = address
-    return _core.hil_client(
-        host, port, simulator.config(), math.radians(float(course_deg)), rate, timeout
-    )
+    return _core.hil_client(host, port, simulator.config(), _course_rad(course_deg), rate, timeout)
 
 
 __all__ = [

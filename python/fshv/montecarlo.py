@@ -25,7 +25,7 @@ from ._interrupt import latched
 from .distributions import SERVO_FIELDS, SeaDistribution, SwellDistribution, Uncertainty
 from .distributions import Range as Range  # a public type alias (the CLI uses it)
 from .mc_result import MAIN_METRICS, MonteCarloResult, _positive_int
-from .params import DEFAULTS, _real
+from .params import DEFAULTS, _course_rad
 from .progress import Progress
 from .simulator import Simulator
 
@@ -200,7 +200,7 @@ def monte_carlo(
         "config": simulator.config(),
         "sea": None if sea is None else sea.to_dict(),
         "uncertainty": None if uncertainty is None else uncertainty.to_dict(),
-        "course": math.radians(_real("course_deg", course_deg)),  # the binding sees rad
+        "course": _course_rad(course_deg),  # the binding sees rad
         "duration": duration,
         # plain values (pairs as tuples, NumPy ones too): specs are compared and stored
         "servo_disturbance": _plain(servo_disturbance),

@@ -8,6 +8,7 @@ SI units throughout (m, s, kg, rad, N·m).
 from __future__ import annotations
 
 import dataclasses
+import math
 import numbers
 import types
 from dataclasses import dataclass
@@ -59,6 +60,15 @@ def _real(name: str, value: Any) -> float:
     if not _is_real(value):
         raise TypeError(f"{name} must be a real number, got {type(value).__name__} {value!r}")
     return float(value)
+
+
+def _course_rad(value: Any, name: str = "course_deg") -> float:
+    """A course command in degrees, checked as the user gave it, in radians (the
+    binding's unit): an error names ``course_deg`` and the value in degrees."""
+    deg = _real(name, value)
+    if not math.isfinite(deg):
+        raise ValueError(f"invalid {name} = {deg}: must be finite (deg)")
+    return math.radians(deg)
 
 
 class _Params:

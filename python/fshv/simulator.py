@@ -3,7 +3,6 @@
 
 from __future__ import annotations
 
-import math
 from typing import Any, Dict, Mapping, Optional, Sequence, Union
 
 import numpy as np
@@ -17,8 +16,8 @@ from .params import (
     Servo,
     Vessel,
     WaveGeometry,
+    _course_rad,
     _Params,
-    _real,
 )
 from .sea import Sea
 
@@ -349,7 +348,7 @@ class Simulator:
         """
         if sea is not None and not isinstance(sea, Sea):
             raise TypeError(f"sea must be a fshv.Sea or None, got {type(sea).__name__}")
-        course = math.radians(_real("course_deg", course_deg))  # degrees: the binding sees rad
+        course = _course_rad(course_deg)  # degrees: the binding sees rad
         if not isinstance(fast_log, (bool, np.bool_)):
             raise TypeError(f"fast_log must be a bool, got {fast_log!r}")
         if initial is not None and not isinstance(initial, Mapping):
