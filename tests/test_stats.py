@@ -205,6 +205,28 @@ def test_operability_fraction_table_plot_and_errors(tmp_path):
         fshv.operability(RISE, [-1.0], [0.0], crit)
     with pytest.raises(ValueError, match="criteria"):
         fshv.operability(RISE, [1.0], [0.0], {})
+    # the map draws rings and sectors between neighbours: in order, each once, < 360°
+    for hs, heads, what in (
+        ([2.0, 0.5], [0.0], "hs"),
+        ([1.0], [180.0, 0.0, 90.0], "wave_heading_deg"),
+        ([1.0], [0.0, 0.0], "wave_heading_deg"),
+    ):
+        with pytest.raises(ValueError, match=f"invalid {what} = .*strictly increasing"):
+            fshv.operability(RISE, hs, heads, crit)
+    with pytest.raises(ValueError, match="less than 360"):
+        fshv.operability(RISE, [1.0], [0.0, 360.0], crit)
+    with pytest.raises(ValueError, match="criterion rms_roll_deg = nan"):
+        fshv.operability(RISE, [1.0], [0.0], {"rms_roll_deg": math.nan})
+
+
+def test_operability_sectors_cover_the_circle_once():
+    from fshv.operability import _edges
+
+    for heads in ([0.0, 350.0], [0.0, 90.0, 180.0, 270.0], [0.0, 30.0, 60.0], [45.0]):
+        e = _edges(np.array(heads), wrap=True)
+        assert np.all(np.diff(e) > 0) and e[-1] - e[0] <= 360.0, (heads, e)
+        assert all(lo < h < hi for lo, h, hi in zip(e[:-1], heads, e[1:])), (heads, e)
+    np.testing.assert_array_equal(_edges(np.array([0.0, 350.0]), True), [-5.0, 175.0, 355.0])
 
 
 def test_gains_save_and_load(tmp_path):

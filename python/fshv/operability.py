@@ -119,6 +119,11 @@ def _edges(c: np.ndarray, wrap: bool) -> np.ndarray:
         return np.array([c[0] - w, c[0] + w])
     mid = 0.5 * (c[1:] + c[:-1])
     lo, hi = c[0] - (mid[0] - c[0]), c[-1] + (c[-1] - mid[-1])
+    if wrap and hi - lo > 360.0:
+        # the end sectors would overlap round the circle: split the gap between the
+        # last heading and the first one (360° on) halfway instead
+        gap = c[0] + 360.0 - c[-1]
+        lo, hi = c[0] - 0.5 * gap, c[-1] + 0.5 * gap
     return np.concatenate([[lo if wrap else max(lo, 0.0)], mid, [hi]])
 
 
@@ -134,6 +139,12 @@ def _values(name: str, values: Any, positive: bool) -> Tuple[float, ...]:
             raise ValueError(
                 f"invalid {name} entry {v}: must be finite{' and >= 0' if positive else ''}"
             )
+    # the map's rings and sectors are drawn between neighbours: in order, each once
+    for a, b in zip(out, out[1:]):
+        if not b > a:
+            raise ValueError(f"invalid {name} = {list(out)}: must be strictly increasing")
+    if not positive and out[-1] - out[0] >= 360.0:
+        raise ValueError(f"invalid {name} = {list(out)}: must span less than 360 deg")
     return out
 
 
@@ -205,6 +216,10 @@ def operability(
     crit = {str(k): float(v) for k, v in dict(criteria).items()}
     if not crit:
         raise ValueError("criteria must name at least one metric and its maximum")
+    for k, top in crit.items():
+        if not math.isfinite(top):
+            # x <= NaN is never true: every run would be inoperable
+            raise ValueError(f"invalid criterion {k} = {top}: the maximum must be finite")
     unknown = [k for k in crit if k not in METRIC_NAMES]
     if unknown:
         raise ValueError(
