@@ -368,3 +368,35 @@ def test_fmu_run_by_fmpy_matches_the_in_process_plant(tmp_path, sea, sensors):
 
 def test_module_exports():
     assert set(hil.__all__) <= set(dir(hil))
+
+
+STEPPER_THREADS = r"""
+import threading
+from fshv import _core
+s = _core.Stepper({}, 40.0)
+def stepping():
+    for _ in range(20_000):
+        s.step((0.0, 0.0))
+t = threading.Thread(target=stepping)
+t.start()
+reads = 0
+while t.is_alive():
+    s.sensors()
+    reads += s.done is not None
+t.join()
+print("done", reads > 0)
+"""
+
+
+def test_a_stepper_shared_by_two_threads_does_not_deadlock():
+    # it did: step held the lock with the GIL released, sensors() held the GIL waiting
+    # for the lock (the timeout only guards against that hang)
+    p = subprocess.run(
+        [sys.executable, "-c", STEPPER_THREADS], capture_output=True, text=True, timeout=120
+    )
+    assert p.returncode == 0 and p.stdout.strip() == "done True", p.stdout + p.stderr
+
+
+def test_a_long_repr_with_wide_characters_is_cut_not_panicked():
+    with pytest.raises(TypeError, match="must be a real number"):
+        fshv._core.sea_components("é" * 40, 0.0, 10, 0)

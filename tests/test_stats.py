@@ -304,3 +304,22 @@ def test_the_diverged_metric_is_compared_on_every_pair():
     assert p.n == 6 and p.n_excluded == 0 and p.mean_diff == pytest.approx(2 / 6)
     assert p == c.divergence
     assert c.paired["rms_roll_deg"].n_excluded == 2  # the other metrics leave them out
+
+
+def test_a_run_that_never_settled_counts_as_settling_at_its_end():
+    # b never settles in 6 of 16 draws: leaving those pairs out would hide its worst draws
+    a = fshv.monte_carlo(16, 60.0, 3.0, sea=SEA, simulator=RISE, seed=4, progress=False)
+    b = fshv.monte_carlo(16, 60.0, 3.0, sea=SEA, simulator=SF, seed=4, progress=False)
+    ta = np.linspace(10.0, 11.5, 16)
+    a.metrics["settling_time_s"] = ta
+    b.metrics["settling_time_s"] = np.where(np.arange(16) < 6, np.nan, ta + 0.5)
+    a.metrics["duration_s"] = b.metrics["duration_s"] = np.full(16, 60.0)
+    a.metrics["diverged"] = b.metrics["diverged"] = np.zeros(16, a.metrics["diverged"].dtype)
+    p = compare_results(a, b, ["settling_time_s"], n_boot=500).paired["settling_time_s"]
+    assert p.n == 16 and p.n_excluded == 0
+    d = np.where(np.arange(16) < 6, ta - 60.0, -0.5)
+    assert p.mean_diff == pytest.approx(d.mean()) and p.verdict() == HOLDS
+    # both unsettled: a tie at the run's end
+    a.metrics["settling_time_s"] = np.where(np.arange(16) < 6, np.nan, ta)
+    p = compare_results(a, b, ["settling_time_s"], n_boot=500).paired["settling_time_s"]
+    assert p.n == 16 and p.frac_tied == pytest.approx(6 / 16)

@@ -199,6 +199,20 @@ def _metric_list(metrics: Optional[Sequence[str]]) -> List[str]:
     return names
 
 
+#: Metrics that are a time until something happens, NaN when it did not within the run.
+_UNTIL = ("settling_time_s",)
+
+
+def _censored(metric: str, r: MonteCarloResult, diverged: np.ndarray) -> np.ndarray:
+    """``metric``'s values, a run that never settled (NaN, not diverged) counted as
+    settling at its end: a lower bound of its settling time, so the comparison can only
+    understate that controller's disadvantage, where leaving the pair out hid it."""
+    v = np.asarray(r.metrics[metric], dtype=float)
+    if metric not in _UNTIL:
+        return v
+    return np.where(np.isnan(v) & ~diverged, np.asarray(r.metrics["duration_s"], float), v)
+
+
 # what makes two batches' runs pairs: the same draws (seed, sea, uncertainty, servo
 # disturbance) of the same manoeuvre; the controllers' configuration and the log's
 # decimation may differ
@@ -241,6 +255,9 @@ def compare_results(
         and the log's decimation may differ).
     metrics : sequence of str, optional
         Default: every metric of ``fshv.METRIC_NAMES`` with a direction (:func:`better`).
+        A run that never settled (``settling_time_s`` NaN, not diverged) counts as
+        settling at its end (a lower bound); pairs with a diverged run are left out of
+        every metric but ``diverged`` and count against the controller that diverged.
     n_boot : int, optional
         Bootstrap resamples.
     seed : int, optional
@@ -267,8 +284,8 @@ def compare_results(
         if m == "diverged"
         else paired(
             m,
-            a.metrics[m],
-            b.metrics[m],
+            _censored(m, a, da),
+            _censored(m, b, db),
             diverged_a=da,
             diverged_b=db,
             n_boot=n_boot,

@@ -32,10 +32,10 @@ pub(crate) fn float_of(obj: &Bound<'_, PyAny>, field: &str) -> PyResult<f64> {
 
 pub(crate) fn short_repr(obj: &Bound<'_, PyAny>) -> String {
     let r = obj.repr().map(|r| r.to_string()).unwrap_or_default();
-    if r.len() > 60 {
-        format!("{}...", &r[..60])
-    } else {
-        r
+    // 60 characters, not bytes: a byte index can fall inside a multi-byte character
+    match r.char_indices().nth(60) {
+        Some((end, _)) => format!("{}...", &r[..end]),
+        None => r,
     }
 }
 

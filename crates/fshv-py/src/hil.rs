@@ -387,22 +387,36 @@ impl PyStepper {
 
     /// The sensors now: (t, roll, yaw, roll_rate, yaw_rate, delta_r, delta_a,
     /// delta_rate_r, delta_rate_a).
-    fn sensors(&self) -> [f64; 9] {
-        tuple9(self.inner.lock().unwrap().sensors())
+    fn sensors(&self) -> PyResult<[f64; 9]> {
+        Ok(tuple9(self.stepper()?.sensors()))
     }
 
     /// True once the duration is simulated (or the plant stopped).
     #[getter]
-    fn done(&self) -> bool {
-        self.inner.lock().unwrap().done()
+    fn done(&self) -> PyResult<bool> {
+        Ok(self.stepper()?.done())
     }
 
-    /// One step with the command (u_c or δ_cmd, by rate); the sensors after it.
-    fn step(&self, py: Python<'_>, command: (f64, f64)) -> PyResult<[f64; 9]> {
-        let mut guard = self.inner.lock().unwrap();
-        let s: &mut Stepper = &mut guard;
-        py.detach(|| s.step([command.0, command.1]))
+    /// One step with the command (u_c or δ_cmd, by rate); the sensors after it. With
+    /// the GIL held: a step is microseconds, and releasing the GIL while holding the
+    /// lock deadlocked another thread's `sensors()` (it waits for the lock, holding the
+    /// GIL the step needs to return).
+    fn step(&self, command: (f64, f64)) -> PyResult<[f64; 9]> {
+        self.stepper()?
+            .step([command.0, command.1])
             .map(tuple9)
             .map_err(value_error)
+    }
+}
+
+impl PyStepper {
+    /// The stepper, locked (only ever with the GIL held, so no two threads can wait on
+    /// each other); an error, not a panic, if a step panicked while holding it.
+    fn stepper(&self) -> PyResult<std::sync::MutexGuard<'_, Stepper>> {
+        self.inner.lock().map_err(|_| {
+            pyo3::exceptions::PyRuntimeError::new_err(
+                "the Stepper is unusable: an earlier step panicked",
+            )
+        })
     }
 }
