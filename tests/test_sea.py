@@ -1,4 +1,5 @@
 import math
+import re
 
 import numpy as np
 import pytest
@@ -220,3 +221,27 @@ def test_repr_equality_and_pickle_of_spread_and_combined_seas():
 def test_bad_spreading_names_the_field_and_value(spreading, error, match):
     with pytest.raises(error, match=match):
         fshv.Sea(1.0, spreading=spreading)
+
+
+@pytest.mark.parametrize(
+    "kw, field",
+    [
+        (dict(tp=0.0), "tp = 0"),
+        (dict(tp=-6.0), "tp = -6"),
+        (dict(tp=math.nan), "tp = NaN"),
+        (dict(gamma=math.nan), "gamma = NaN"),
+        (dict(gamma=0.5), "gamma = 0.5"),
+        (dict(gamma=1e300, tp=1e4), "gamma = 1e300"),
+    ],
+)
+def test_the_spectrum_density_refuses_what_the_components_refuse(kw, field):
+    from fshv import _core
+
+    for call in (
+        lambda: _core.spectrum_density(2.0, [0.5, 1.0], "jonswap", **kw),
+        lambda: _core.sea_components(2.0, 0.0, 8, 0, spectrum="jonswap", **kw),
+    ):
+        with pytest.raises(ValueError, match=re.escape(f"invalid {field}")):
+            call()
+    with pytest.raises(ValueError, match="invalid omega = NaN"):
+        _core.spectrum_density(2.0, [math.nan], "jonswap")

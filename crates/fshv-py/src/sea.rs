@@ -181,10 +181,10 @@ pub(crate) fn spectrum_density<'py>(
 ) -> PyResult<Bound<'py, PyArray1<f64>>> {
     let (hs, sp) = spectrum_at(hs, spectrum, tp, gamma)?;
     let w = vec_of(omega, "omega")?;
-    Ok(PyArray1::from_vec(
-        py,
-        py.detach(|| sp.scaled_density(hs, &w, scale_to_hs)),
-    ))
+    let density = py
+        .detach(|| sp.scaled_density(hs, &w, scale_to_hs))
+        .map_err(value_error)?;
+    Ok(PyArray1::from_vec(py, density))
 }
 
 pub(crate) fn components_of(obj: &Bound<'_, PyAny>) -> PyResult<Components> {

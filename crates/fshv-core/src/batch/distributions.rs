@@ -197,7 +197,12 @@ impl SeaDistribution {
             if let Some(tp) = tp {
                 check("sea.tp", tp, tp > 0.0, "finite and > 0 (s)")?;
             }
-            check("sea.gamma", gamma, gamma >= 1.0, "finite and >= 1")?;
+            check(
+                "sea.gamma",
+                gamma,
+                (1.0..=crate::sea::MAX_GAMMA).contains(&gamma),
+                "finite and between 1 and 1000",
+            )?;
         }
         check(
             "sea.hs (high)",
@@ -345,7 +350,12 @@ impl SwellDistribution {
             hi >= lo,
             "finite and >= the low end (deg)",
         )?;
-        check("gamma", self.gamma, self.gamma >= 1.0, "finite and >= 1")?;
+        check(
+            "gamma",
+            self.gamma,
+            (1.0..=crate::sea::MAX_GAMMA).contains(&self.gamma),
+            "finite and between 1 and 1000",
+        )?;
         n_components("n_components", self.n_components)?;
         if let Some(sp) = &self.spreading {
             sp.validate().map_err(|e| e.in_scope("spreading"))?;

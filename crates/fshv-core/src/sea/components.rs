@@ -129,16 +129,7 @@ impl Components {
             "between 1 and 100000",
         )?;
         check("direction", direction, true, "finite")?;
-        if let Spectrum::Jonswap { tp, gamma } = spectrum {
-            // ω_p·20 (the grid's end) must stay below MAX_OMEGA
-            check(
-                "tp",
-                tp,
-                (1e-3..=1e4).contains(&tp),
-                "finite and between 0.001 and 10000 (s)",
-            )?;
-            check("gamma", gamma, gamma >= 1.0, "finite and >= 1")?;
-        }
+        spectrum.validate()?;
         if hs == 0.0 {
             return Ok(Self::default());
         }

@@ -28,7 +28,7 @@ mod trig;
 pub use components::{hs_from_amplitudes, Components};
 pub(crate) use field::PartialMoment;
 pub use field::WaveField;
-pub use spectrum::{ittc_ab, ittc_peak_period, Spectrum, JONSWAP_GAMMA};
+pub use spectrum::{ittc_ab, ittc_peak_period, Spectrum, JONSWAP_GAMMA, MAX_GAMMA};
 
 use crate::error::{check, Result};
 use crate::model::param_struct;

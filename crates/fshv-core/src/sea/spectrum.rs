@@ -1,9 +1,14 @@
 //! Wave spectra (paper §4; MODEL.md §8): the ITTC/Pierson–Moskowitz spectrum of Hs and
 //! JONSWAP, their scaled densities, and the cumulative energy the numerical division uses.
+use crate::error::{check, Result};
 use crate::model::GRAVITY;
 
 /// JONSWAP's peakedness γ when none is given (the JONSWAP experiment's mean).
 pub const JONSWAP_GAMMA: f64 = 3.3;
+
+/// Largest γ accepted (measured seas: 1–7): beyond it γ^r overflows the density at long
+/// peak periods.
+pub const MAX_GAMMA: f64 = 1e3;
 
 /// Wave spectra.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -44,9 +49,34 @@ impl Spectrum {
 }
 
 impl Spectrum {
+    /// Checks the parameters: JONSWAP's `tp` within 0.001–10,000 s (20 ω_p, the
+    /// division's grid end, stays below 1e6 rad/s) and `gamma` within 1–[`MAX_GAMMA`].
+    pub fn validate(&self) -> Result<()> {
+        if let Spectrum::Jonswap { tp, gamma } = *self {
+            check(
+                "tp",
+                tp,
+                (1e-3..=1e4).contains(&tp),
+                "finite and between 0.001 and 10000 (s)",
+            )?;
+            check(
+                "gamma",
+                gamma,
+                (1.0..=MAX_GAMMA).contains(&gamma),
+                "finite and between 1 and 1000",
+            )?;
+        }
+        Ok(())
+    }
+
     /// The spectrum the components are drawn from, S(ω) in m²·s, scaled as
     /// [`Components::equal_energy`](super::Components::equal_energy) scales it (m0 = Hs²/16 if `scale_to_hs`; JONSWAP always).
-    pub fn scaled_density(&self, hs: f64, omega: &[f64], scale_to_hs: bool) -> Vec<f64> {
+    /// Errors: the spectrum's parameters ([`validate`](Self::validate)), a non-finite ω.
+    pub fn scaled_density(&self, hs: f64, omega: &[f64], scale_to_hs: bool) -> Result<Vec<f64>> {
+        self.validate()?;
+        for &w in omega {
+            check("omega", w, w.is_finite(), "finite (rad/s)")?;
+        }
         let scale = match self {
             _ if hs <= 0.0 => 0.0,
             Spectrum::Ittc if !scale_to_hs => 1.0,
@@ -56,7 +86,7 @@ impl Spectrum {
             }
             Spectrum::Jonswap { .. } => (hs * hs / 16.0) / cumulative(self, hs).1,
         };
-        omega.iter().map(|&w| scale * self.density(hs, w)).collect()
+        Ok(omega.iter().map(|&w| scale * self.density(hs, w)).collect())
     }
 }
 
