@@ -64,8 +64,9 @@ def verdict_rows(text):
             continue
         per_case = []
         for c in cells[2:-1]:
-            m = re.match(r"(holds|does not hold|undecided) \((.*)\)$", c)
-            pairs = [tuple(float(x) for x in p.split(" vs ")) for p in m.group(2).split("; ")]
+            m = re.match(r"(holds|does not hold|undecided)(: a tie)? \((.*)\)$", c)
+            pairs = [tuple(float(x) for x in p.split(" vs ")) for p in m.group(3).split("; ")]
+            assert bool(m.group(2)) == all(a == b for a, b in pairs), c
             per_case.append((m.group(1), pairs))
         out[cells[0]] = (per_case, cells[-1].strip("*"))
     return out
@@ -177,6 +178,7 @@ def test_verdict_rules():
     assert paper.overall([True, True]) == "holds"
     assert paper.overall([False, None]) == "does not hold"
     assert paper.overall([True, False, None, True]) == "holds in 2 of 4 cases"
+    assert paper.overall([None, None]) == "undecided"  # no case decided either way
 
 
 def test_paper_gains_diverge_and_the_report_says_when(study, report):
@@ -372,3 +374,20 @@ def test_report_notes_missing_python_control_in_one_line(study, tmp_path, monkey
         "Not computed: fshv.analysis.linearize and margins need python-control: "
         "pip install fshv[analysis]."
     ]
+
+
+def test_a_tie_is_said_and_a_turn_that_does_not_end_is_not_timed():
+    from fshv.paper.cases import CLAIMS
+    from fshv.paper.report import _turn_end, _verdict_cell
+
+    amp = next(c for c in CLAIMS if "max_u_c_r" in c.metrics)
+    tie = {"rise_dob": {"max_u_c_r": 1.0, "max_u_c_a": 1.0}}
+    tie["state_feedback"] = dict(tie["rise_dob"])
+    assert _verdict_cell(False, tie, amp) == "does not hold: a tie (1 vs 1; 1 vs 1)"
+    tie["rise_dob"]["max_u_c_a"] = 2.0
+    assert _verdict_cell(False, tie, amp) == "does not hold (1 vs 1; 2 vs 1)"
+    # a 5 s run of a 60° course change: the reference is nowhere near the command yet
+    tr = fshv.Simulator().run(60.0, 5.0)
+    assert math.isnan(paper.turn_end_time(tr)) and _turn_end(math.nan) == "not within the run"
+    m = paper.case_metrics(tr)
+    assert m["max_roll_turn_deg"] == pytest.approx(np.max(np.abs(np.degrees(tr.roll))))

@@ -148,8 +148,10 @@ def realistic_rows(text):
             continue
         per_case = []
         for c in cells[3:-1]:
-            m = re.match(r"(holds|does not hold|undecided) \((.*)\)$", c)
-            pairs = [tuple(float(x) for x in p.split(" vs ")) for p in m.group(2).split("; ")]
+            m = re.match(r"(holds|does not hold|undecided)(: a tie)? \((.*)\)$", c)
+            pairs = [tuple(float(x) for x in p.split(" vs ")) for p in m.group(3).split("; ")]
+            # a tie is said exactly when every pair is equal
+            assert bool(m.group(2)) == all(a == b for a, b in pairs), c
             per_case.append((m.group(1), pairs))
         out[cells[1]] = (per_case, cells[-1].strip("*"))
     return out
@@ -177,6 +179,9 @@ def test_section_verdicts_follow_from_its_numbers(study, section):
             assert verdict == expect, (claim.key, case.key)
             k += better
         n = len(paper.CASES)
+        if all(v == "undecided" for v, _ in per_case):
+            assert overall == "undecided"
+            continue
         assert overall == (
             "holds" if k == n else "does not hold" if k == 0 else f"holds in {k} of {n} cases"
         )

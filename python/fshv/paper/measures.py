@@ -24,17 +24,18 @@ def turn_end_time(traj: Trajectory) -> float:
     Returns
     -------
     float
-        The time, s (the run's end when ψ_d never gets there).
+        The time, s; NaN when ψ_d never gets there within the run.
     """
     err = np.abs(np.degrees(traj.yaw_ref) - traj.course_deg)
     inside = np.nonzero(err <= TURN_BAND_DEG)[0]
-    return float(traj.t[inside[0]]) if len(inside) else float(traj.t[-1])
+    return float(traj.t[inside[0]]) if len(inside) else math.nan
 
 
 def case_metrics(traj: Trajectory) -> Dict[str, float]:
     """The Rust metrics of a run plus the study's own: max |u_c| per surface over every fast
     substep (``max_u_c_r``/``max_u_c_a``; the slow log when no fast log), max |φ| during
-    the turn (``max_roll_turn_deg``, until :func:`turn_end_time`), the turn's end time
+    the turn (``max_roll_turn_deg``, until :func:`turn_end_time`, or the whole run when the
+    turn does not end in it), the turn's end time (``turn_end_s``, NaN then)
     and the final adaptive gain ``k1_final``.
 
     Parameters
@@ -53,8 +54,9 @@ def case_metrics(traj: Trajectory) -> Dict[str, float]:
     peak = np.max(np.abs(u), axis=0) if len(u) else np.array([math.nan, math.nan])
     m["max_u_c_r"], m["max_u_c_a"] = float(peak[0]), float(peak[1])
     t_turn = turn_end_time(traj)
-    m["turn_end_s"] = t_turn
-    m["max_roll_turn_deg"] = float(np.max(np.abs(np.degrees(traj.roll[traj.t <= t_turn + 1e-9]))))
+    m["turn_end_s"] = t_turn  # NaN: the turn did not end within the run
+    window = traj.t <= (t_turn if math.isfinite(t_turn) else traj.t[-1]) + 1e-9
+    m["max_roll_turn_deg"] = float(np.max(np.abs(np.degrees(traj.roll[window]))))
     m["k1_final"] = float(traj.k1[-1])
     return m
 
@@ -104,12 +106,14 @@ def overall(verdicts: Sequence[Optional[bool]]) -> str:
     Returns
     -------
     str
-        ``"holds"`` (every case), ``"does not hold"`` (no case) or ``"holds in k of n
-        cases"``.
+        ``"holds"`` (every case), ``"undecided"`` (no case decided: e.g. no run settled),
+        ``"does not hold"`` (no case holds) or ``"holds in k of n cases"``.
     """
     n, k = len(verdicts), sum(1 for v in verdicts if v)
     if k == n:
         return "holds"
+    if all(v is None for v in verdicts):
+        return "undecided"
     if k == 0:
         return "does not hold"
     return f"holds in {k} of {n} cases"

@@ -279,7 +279,7 @@ def realistic_section(study: "Study") -> List[str]:
     list of str
         The lines; none when the realistic runs were not made.
     """
-    from .report import _esc, _verdict_word, fmt
+    from .report import _esc, _verdict_cell, fmt
 
     rz = getattr(study, "realistic", None)
     if not rz:
@@ -302,11 +302,9 @@ def realistic_section(study: "Study") -> List[str]:
     for claim in CLAIMS:
         cells = []
         for case in CASES:
-            m = rz["metrics"][case.key]
-            nums = "; ".join(
-                f"{fmt(m['rise_dob'][k])} vs {fmt(m['state_feedback'][k])}" for k in claim.metrics
+            cells.append(
+                _verdict_cell(rz["verdicts"][claim.key][case.key], rz["metrics"][case.key], claim)
             )
-            cells.append(f"{_verdict_word(rz['verdicts'][claim.key][case.key])} ({nums})")
         L.append(
             f"| realistic | {claim.text} | {_esc(claim.measure)} | "
             + " | ".join(cells)

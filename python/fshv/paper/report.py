@@ -33,10 +33,12 @@ TABLE_ROWS: Tuple[Tuple[str, str], ...] = (
     ("max_roll_turn_deg", "max roll during the turn (deg)"),
     ("max_delta_r_deg", "max rudder deflection (deg)"),
     ("max_delta_a_deg", "max aileron deflection (deg)"),
-    ("rms_u_c_r", "rms u_c rudder"),
-    ("rms_u_c_a", "rms u_c aileron"),
-    ("max_u_c_r", "max u_c rudder"),
-    ("max_u_c_a", "max u_c aileron"),
+    ("rms_u_c_r", "rms u_c rudder, each tick's first substep"),
+    ("rms_u_c_a", "rms u_c aileron, each tick's first substep"),
+    ("rms_u_c_fast_r", "rms u_c rudder, every substep"),
+    ("rms_u_c_fast_a", "rms u_c aileron, every substep"),
+    ("max_u_c_r", "max u_c rudder, every substep"),
+    ("max_u_c_a", "max u_c aileron, every substep"),
     ("settling_time_s", "settling time (s)"),
     ("steady_rms_heading_error_deg", "steady-state rms ψ_c − ψ (deg)"),
     ("final_heading_error_deg", "final ψ_c − ψ (deg)"),
@@ -76,8 +78,21 @@ def _esc(text: str) -> str:
     return text.replace("|", "\\|")
 
 
+def _turn_end(t: float) -> str:
+    return f"{fmt(t)} s" if math.isfinite(t) else "not within the run"
+
+
 def _verdict_word(v: Optional[bool]) -> str:
     return {True: "holds", False: "does not hold", None: "undecided"}[v]
+
+
+def _verdict_cell(v: Optional[bool], m: Dict[str, Dict[str, float]], claim: Any) -> str:
+    """A case's cell: the verdict and its numbers (proposed vs standard); a claim of a
+    strictly lower value does not hold on a tie, which the cell says."""
+    pairs = [(m["rise_dob"][k], m["state_feedback"][k]) for k in claim.metrics]
+    nums = "; ".join(f"{fmt(a)} vs {fmt(b)}" for a, b in pairs)
+    tie = all(a == b for a, b in pairs)
+    return f"{_verdict_word(v)}{': a tie' if tie else ''} ({nums})"
 
 
 def _poles(p: np.ndarray) -> str:
@@ -228,11 +243,9 @@ def write_report(study: Study) -> str:
     for claim in CLAIMS:
         cells = []
         for case in CASES:
-            m = study.metrics[case.key]
-            nums = "; ".join(
-                f"{fmt(m['rise_dob'][k])} vs {fmt(m['state_feedback'][k])}" for k in claim.metrics
+            cells.append(
+                _verdict_cell(study.verdicts[claim.key][case.key], study.metrics[case.key], claim)
             )
-            cells.append(f"{_verdict_word(study.verdicts[claim.key][case.key])} ({nums})")
         L.append(
             f"| {claim.text} | {_esc(claim.measure)} | "
             + " | ".join(cells)
@@ -247,7 +260,7 @@ def write_report(study: Study) -> str:
             bad = [c.key for c in CASES if study.verdicts[claim.key][c.key] is not True]
             L.append(f"- **{claim.text}: {o}.** Not here in: {', '.join(bad)}.")
     ref = ", ".join(
-        f"{c.course_deg:g}°: {fmt(study.metrics[c.key]['rise_dob']['turn_end_s'])} s"
+        f"{c.course_deg:g}°: {_turn_end(study.metrics[c.key]['rise_dob']['turn_end_s'])}"
         for c in CASES
         if c.plant == "nominal"
     )
@@ -276,7 +289,13 @@ def write_report(study: Study) -> str:
         L.append("")
         L.append(f"### {case.key}: {case.title}")
         L.append("")
-        L.append(f"Turn window for the transient roll: 0–{fmt(m['rise_dob']['turn_end_s'])} s.")
+        end = m["rise_dob"]["turn_end_s"]
+        L.append(
+            f"Turn window for the transient roll: 0–{fmt(end)} s."
+            if math.isfinite(end)
+            else "Turn window for the transient roll: the whole run (ψ_d does not reach the "
+            f"command within {TURN_BAND_DEG:g}° in it)."
+        )
         L.append("")
         L.append("| metric | proposed | standard |")
         L.append("|---|---|---|")
