@@ -400,3 +400,11 @@ def test_a_stepper_shared_by_two_threads_does_not_deadlock():
 def test_a_long_repr_with_wide_characters_is_cut_not_panicked():
     with pytest.raises(TypeError, match="must be a real number"):
         fshv._core.sea_components("é" * 40, 0.0, 10, 0)
+
+
+def test_build_fmu_takes_a_numpy_servo_disturbance(tmp_path):
+    pytest.importorskip("pythonfmu", reason="the [fmu] extra: pip install fshv[fmu]")
+    from fshv.fmu import build_fmu
+
+    path = build_fmu(tmp_path, Simulator(), 1.0, servo_disturbance=np.array([10.0, -5.0]))
+    assert path.exists() and path.stat().st_size > 0

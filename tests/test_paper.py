@@ -391,3 +391,10 @@ def test_a_tie_is_said_and_a_turn_that_does_not_end_is_not_timed():
     assert math.isnan(paper.turn_end_time(tr)) and _turn_end(math.nan) == "not within the run"
     m = paper.case_metrics(tr)
     assert m["max_roll_turn_deg"] == pytest.approx(np.max(np.abs(np.degrees(tr.roll))))
+
+
+def test_servo_lag_refuses_another_m_than_the_runs():
+    tr = fshv.Simulator(fast_substeps=10).run(60.0, 1.0, fast_log=True)
+    assert paper.servo_lag(tr, 0, fast_substeps=10) > 0
+    with pytest.raises(ValueError, match="fast_substeps = 20: the run has 10 fast samples"):
+        paper.servo_lag(tr, 0, fast_substeps=20)

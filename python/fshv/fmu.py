@@ -17,6 +17,7 @@ import tempfile
 from pathlib import Path
 from typing import Any, Mapping, Optional, Sequence, Union
 
+from .params import _plain_values
 from .sea import Sea
 from .simulator import Simulator
 
@@ -77,7 +78,7 @@ def build_fmu(
         "config": sim.config(),
         "duration": float(duration),
         "components": components,
-        "servo_disturbance": servo_disturbance,
+        "servo_disturbance": _plain_values(servo_disturbance),  # JSON: no NumPy arrays
         "initial": None if initial is None else dict(initial),
         "seed": seed,
     }

@@ -17,15 +17,13 @@ import math
 import os
 from typing import Any, Dict, List, Mapping, Optional, Sequence, Tuple, Union
 
-import numpy as np
-
 from . import _core
 from . import store as _store
 from ._interrupt import latched
 from .distributions import SERVO_FIELDS, SeaDistribution, SwellDistribution, Uncertainty
 from .distributions import Range as Range  # a public type alias (the CLI uses it)
 from .mc_result import MAIN_METRICS, MonteCarloResult, _positive_int
-from .params import DEFAULTS, _course_rad
+from .params import DEFAULTS, _course_rad, _plain_values
 from .progress import Progress
 from .simulator import Simulator
 
@@ -63,18 +61,6 @@ def _check_memory(n_runs: int, duration: float, slow_dt: float, decimate: int) -
                 f"duration = {duration}: at most {_MAX_LOGGED}; pass a larger decimate (now {decimate}), fewer runs, "
                 'or keep="metrics"'
             )
-
-
-def _plain(x: Any) -> Any:
-    """``x`` with its sequences (NumPy arrays included) as tuples and NumPy scalars as
-    Python numbers, so that equal batch specs compare equal however they were given."""
-    if isinstance(x, Mapping):
-        return {k: _plain(v) for k, v in x.items()}
-    if isinstance(x, (list, tuple, np.ndarray)):
-        return tuple(_plain(v) for v in x)
-    if isinstance(x, np.generic):
-        return x.item()
-    return x
 
 
 def monte_carlo(
@@ -203,7 +189,7 @@ def monte_carlo(
         "course": _course_rad(course_deg),  # the binding sees rad
         "duration": duration,
         # plain values (pairs as tuples, NumPy ones too): specs are compared and stored
-        "servo_disturbance": _plain(servo_disturbance),
+        "servo_disturbance": _plain_values(servo_disturbance),
         "seed": seed,
         "decimate": dec,
     }

@@ -62,6 +62,18 @@ def _real(name: str, value: Any) -> float:
     return float(value)
 
 
+def _plain_values(x: Any) -> Any:
+    """``x`` with its sequences (NumPy arrays included) as tuples and NumPy scalars as
+    Python numbers, so that equal batch specs compare equal however they were given."""
+    if isinstance(x, Mapping):
+        return {k: _plain_values(v) for k, v in x.items()}
+    if isinstance(x, (list, tuple, np.ndarray)):
+        return tuple(_plain_values(v) for v in x)
+    if isinstance(x, np.generic):
+        return x.item()
+    return x
+
+
 def _course_rad(value: Any, name: str = "course_deg") -> float:
     """A course command in degrees, checked as the user gave it, in radians (the
     binding's unit): an error names ``course_deg`` and the value in degrees."""

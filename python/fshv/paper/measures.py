@@ -141,10 +141,20 @@ def servo_lag(
     -------
     float
         The delay, s; NaN without a fast log or with fewer than 3 slow samples.
+
+    Raises
+    ------
+    ValueError
+        When ``fast_substeps`` is not the m of the run (its fast samples per tick).
     """
     f = traj.fast
     if f is None or len(traj.t) < 3:
         return math.nan
+    if not traj.diverged and len(f.t) - 1 != fast_substeps * (len(traj.t) - 1):
+        m = (len(f.t) - 1) / (len(traj.t) - 1)
+        raise ValueError(
+            f"invalid fast_substeps = {fast_substeps}: the run has {m:g} fast samples per tick"
+        )
     cmd = np.repeat(traj.delta_cmd[:-1, surface], fast_substeps)
     d = f.delta[: len(cmd), surface]
     tf = float(f.t[1] - f.t[0])
