@@ -489,3 +489,14 @@ def test_cli_store_resumes_and_reports_what_it_took_from_the_store(tmp_path, cap
     assert main([*args, "--runs", "4", "--seed", "3", "--store", str(e)]) == 2
     out, err = capsys.readouterr()
     assert "seed=0, this batch has seed=3" in err and "from the store" not in out
+
+
+def test_a_loaded_store_compares_with_a_fresh_batch_of_the_same_draws(reference, tmp_path):
+    from fshv.comparison import compare_results
+
+    d = tmp_path / "s"
+    reference.save(d)
+    loaded = fshv.MonteCarloResult.load(d)  # its spec back from JSON: lists for tuples
+    other = batch(12, simulator=fshv.Simulator(controller="state_feedback"))
+    c = compare_results(loaded, other, ["rms_roll_deg"], n_boot=200)
+    assert c.paired["rms_roll_deg"].n == 12

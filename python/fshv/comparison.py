@@ -56,6 +56,7 @@ from .paired import (  # noqa: F401  (the statistics' names stay importable from
     paired,
     verdict,
 )
+from .params import _plain_values
 from .simulator import METRIC_NAMES, Simulator
 
 TABLE_COLUMNS = ("mean_diff", "ci_low", "ci_high", "median_diff", "p_value", "frac_a_better")
@@ -222,10 +223,11 @@ _PAIRED_SPEC = ("course", "duration", "seed", "sea", "uncertainty", "servo_distu
 def _check_paired(a: MonteCarloResult, b: MonteCarloResult) -> None:
     """Refuses batches whose runs are not pairs, naming what differs."""
     for k in _PAIRED_SPEC:
-        if a.spec.get(k) != b.spec.get(k):
+        # as plain values: a store's spec comes back from JSON with lists for tuples
+        va, vb = _plain_values(a.spec.get(k)), _plain_values(b.spec.get(k))
+        if va != vb:
             raise ValueError(
-                f"a and b were not run on the same draws: {k} = {a.spec.get(k)!r} in a, "
-                f"{b.spec.get(k)!r} in b"
+                f"a and b were not run on the same draws: {k} = {va!r} in a, {vb!r} in b"
             )
     if not np.array_equal(a.run_index, b.run_index):
         raise ValueError(
