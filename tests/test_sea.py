@@ -245,3 +245,15 @@ def test_the_spectrum_density_refuses_what_the_components_refuse(kw, field):
             call()
     with pytest.raises(ValueError, match="invalid omega = NaN"):
         _core.spectrum_density(2.0, [math.nan], "jonswap")
+
+
+def test_a_calm_jonswap_sea_is_calm_and_a_sea_repr_rebuilds_it():
+    from fshv import Sea  # noqa: F401  (eval of the repr)
+
+    assert len(fshv.Sea(0.0, spectrum="jonswap")) == 0  # the derived Tp stays in range
+    for s in (
+        fshv.Sea(1.0, 100.0, 20, seed=2, spectrum="jonswap", tp=12.0, gamma=1.0),
+        fshv.Sea(1.0, scale_to_hs=False),
+        fshv.Sea(1.5, spreading="cos2"),
+    ):
+        assert eval(repr(s)) == s, repr(s)

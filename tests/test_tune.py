@@ -320,3 +320,21 @@ def test_paper_claims_over_seeds():
             assert (v[claim.key] == NOT_MEASURED) == (not measured)
             if measured:
                 assert v[claim.key] == c.verdict(list(claim.metrics))
+
+
+@pytest.mark.parametrize(
+    "flags, match",
+    [
+        (["--runs", "0"], "n_runs = 0"),
+        (["--compare-runs", "0"], "compare_runs = 0"),
+        (["--seed", "-1"], "seed = -1"),
+        (["--seed", str(2**32)], "seed = 4294967296"),
+    ],
+)
+def test_study_fair_refuses_bad_budgets_before_tuning(flags, match, capsys, tmp_path):
+    from fshv.cli import main
+
+    out = tmp_path / "fair.md"
+    args = ["study", "fair", "--trials", "2", "--duration", "1", "--no-progress", "--out"]
+    assert main([*args, str(out), *flags]) == 2
+    assert match in capsys.readouterr().err and not out.exists()

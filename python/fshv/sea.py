@@ -235,7 +235,12 @@ class Sea:
             return f"Sea.from_components(n={len(self)}, hs={self.hs:.4g})"
         if self.spectrum == "combined":
             return f"Sea.combine({', '.join(map(repr, self._extra['parts']))})"
-        more = "" if self.spreading is None else f", spreading={self.spreading!r}"
+        more = "".join(
+            f", {k}={v!r}"
+            for k, v in self._extra.items()
+            if v is not None and not (k == "scale_to_hs" and v == _SD["scale_to_hs"])
+        )
+        more += "" if self.spreading is None else f", spreading={self.spreading!r}"
         return (
             f"Sea(hs={self.hs!r}, direction_deg={self.direction_deg!r}, n_components={self.n_components!r}, "
             f"seed={self.seed!r}, spectrum={self.spectrum!r}{more})"

@@ -17,6 +17,7 @@ from dataclasses import dataclass, field
 from typing import Any, Dict, Mapping, Optional, Sequence
 
 from .comparison import Comparison, compare
+from .mc_result import _positive_int
 from .montecarlo import SeaDistribution, Uncertainty
 from .simulator import METRIC_NAMES, Simulator
 from .tune import DEFAULT_GAINS, FAST_GAINS, TuneResult, tune
@@ -107,9 +108,17 @@ def fair_study(
     ValueError
         As :func:`fshv.tune`; also when a controller has no feasible trial.
     """
+    # refused before any tuning, which takes minutes at the defaults
+    for name, v, low in (("n_runs", n_runs, 1), ("trials", trials, 1)):
+        _positive_int(name, v, minimum=low)
+    _positive_int("compare_runs", compare_runs, minimum=2)
+    fresh_seed = seed + 1 if fresh_seed is None else fresh_seed
+    for name, v in (("seed", seed), ("fresh_seed", fresh_seed)):
+        # optuna seeds its sampler with the tuning's seed (0 ... 2**32 - 1)
+        if isinstance(v, bool) or not isinstance(v, int) or not 0 <= v < 2**32:
+            raise ValueError(f"invalid {name} = {v!r}: must be an integer in 0 ... 2**32 - 1")
     sea = SeaDistribution(hs=(0.5, 2.5)) if sea is None else sea
     uncertainty = Uncertainty() if uncertainty is None else uncertainty
-    fresh_seed = seed + 1 if fresh_seed is None else fresh_seed
     tuned: Dict[str, TuneResult] = {}
     timings: Dict[str, float] = {}
     for ctl in ("rise_dob", "state_feedback"):

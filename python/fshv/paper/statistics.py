@@ -231,7 +231,8 @@ def statistics_section(study: Study) -> List[str]:
         "the same draws (`fshv.compare`). Differences are proposed − standard (lower is better); "
         "a claim holds when the bootstrap 95 % CI of the mean difference lies below 0, does not "
         "hold when it lies above, and is undecided otherwise; on both surfaces it holds when "
-        "both do. Pairs with a diverged or unsettled (NaN) run are left out of n. "
+        "both do. Pairs with a diverged run are left out of n; a run that never settled counts "
+        "as settling at the end of its run (a lower bound of its settling time). "
         f"Computed in {st['time_s']:.1f} s."
     )
     L.append("")

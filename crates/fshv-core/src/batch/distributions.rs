@@ -107,7 +107,9 @@ impl SeaSpectrum {
         match *self {
             SeaSpectrum::Ittc => Spectrum::Ittc,
             SeaSpectrum::Jonswap { tp, gamma } => Spectrum::Jonswap {
-                tp: tp.unwrap_or_else(|| ittc_peak_period(hs)),
+                // the default within the range `Spectrum::validate` takes: at Hs ≈ 0 (a calm
+                // sea, or a few nm) the ITTC peak period tends to 0
+                tp: tp.unwrap_or_else(|| ittc_peak_period(hs).clamp(1e-3, 1e4)),
                 gamma,
             },
         }
