@@ -295,3 +295,18 @@ def test_without_python_control_the_error_says_how_to_install(monkeypatch):
         with pytest.raises(ImportError, match=r"pip install fshv\[analysis\]"):
             f()
     assert an.time_scales()["coupled_stable"]  # numpy only
+
+
+def test_margins_without_slycot_say_the_disk_margin_is_unavailable():
+    import subprocess
+    import sys
+
+    code = (
+        "import sys; sys.modules['slycot'] = None\n"
+        "import fshv, fshv.analysis\n"
+        "t = fshv.analysis.margins(fshv.Simulator(), controllers=('state_feedback',))\n"
+        "print(t.row('state_feedback', 'mimo')['note'])\n"
+    )
+    p = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=300)
+    assert p.returncode == 0, p.stderr
+    assert "disk margin unavailable" in p.stdout and "pip install slycot" in p.stdout

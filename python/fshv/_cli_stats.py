@@ -122,7 +122,9 @@ def add_parsers(sub: Any) -> None:
         help="STAT:METRIC=MAX or separation=MIN (repeatable)",
     )
     t.add_argument(
-        "--gains", default=None, help="comma-separated gains to search (fshv.tune.GAIN_BOUNDS)"
+        "--gains",
+        default=None,
+        help="comma-separated gains to search (from fshv.tune import GAIN_BOUNDS)",
     )
     t.add_argument(
         "--sampler",

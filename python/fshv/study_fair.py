@@ -88,7 +88,7 @@ def fair_study(
     objective, constraints
         As in :func:`fshv.tune` (the same for both).
     gains : dict, optional
-        ``{controller: gains searched}`` (default: :data:`fshv.tune.DEFAULT_GAINS`).
+        ``{controller: gains searched}`` (default: ``DEFAULT_GAINS`` of the module ``fshv.tune``).
     compare_runs : int, optional
         Fresh draws of the comparison.
     seed : int, optional

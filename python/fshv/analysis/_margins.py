@@ -173,7 +173,9 @@ def loop_margins(L: Any, omega: Optional[Sequence[float]] = None) -> Dict[str, A
     try:
         dm, dgm, dpm = ct.disk_margins(L, w, skew=0.0)
         note = ""
-    except ImportError as e:  # ct.ControlSlycot (slycot missing): say so, not an error
+    except (ImportError, NotImplementedError) as e:
+        # slycot missing (ct.ControlSlycot, or python-control >= 0.10.2's
+        # ControlMIMONotImplemented): say so, not an error
         dm = dgm = dpm = nan
         note = f"disk margin unavailable: {e} (pip install slycot)"
     out.update(
