@@ -408,3 +408,67 @@ def test_build_fmu_takes_a_numpy_servo_disturbance(tmp_path):
 
     path = build_fmu(tmp_path, Simulator(), 1.0, servo_disturbance=np.array([10.0, -5.0]))
     assert path.exists() and path.stat().st_size > 0
+
+
+SERVER_THREADS = r"""
+import socket, threading
+import fshv
+from fshv.hil import HELLO, PlantServer, encode
+server = PlantServer(fshv.Simulator(), 600.0).start()
+with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as s:
+    s.connect(server.address)
+    s.send(encode(HELLO, 0))
+    s.recv(200)  # the session is under way; nobody answers it
+    go, polls = [True], [0]
+    def poll():
+        while go[0]:
+            server.running
+            polls[0] += 1
+    t = threading.Thread(target=poll)
+    t.start()
+    while polls[0] < 100:
+        pass
+    report = server.stop()
+    go[0] = False
+    t.join()
+print("stopped", report["stopped"] is not None)
+"""
+
+
+def test_stopping_a_server_another_thread_polls_does_not_deadlock():
+    # it did: stop() joined the serving thread holding the state lock, the poller held
+    # the GIL waiting for that lock (the timeout only guards against that hang)
+    p = subprocess.run(
+        [sys.executable, "-c", SERVER_THREADS], capture_output=True, text=True, timeout=120
+    )
+    assert p.returncode == 0 and p.stdout.strip() == "stopped True", p.stdout + p.stderr
+
+
+def test_a_flood_of_foreign_datagrams_does_not_hold_off_the_command_timeout():
+    server = PlantServer(Simulator(), 600.0, command_timeout=0.05).start()
+    with (
+        socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as client,
+        socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as flood,
+    ):
+        client.connect(server.address)
+        client.send(encode(HELLO, 0))
+        client.recv(200)  # then silent; the flood comes from another address
+        sent = 0
+        while server.running and sent < 5_000_000:
+            flood.sendto(b"junk", server.address)
+            sent += 1
+        report = server.wait(60.0)
+    assert report is not None and "fell silent" in report["stopped"], report
+    assert report["counters"]["foreign"] > 0
+
+
+def test_bad_client_timeouts_and_stepper_commands_are_refused():
+    from fshv import _core
+
+    with pytest.raises(ValueError, match="invalid timeout = 1e300"):
+        fshv.hil.run_client(("127.0.0.1", 9), Simulator(), 0.0, timeout=1e300)
+    s = _core.Stepper({}, 0.1)
+    for bad in ((math.inf, 0.0), (0.0, math.nan)):
+        with pytest.raises(ValueError, match="invalid command\\[[01]\\]"):
+            s.step(bad)
+    assert s.sensors()[0] == 0.0  # nothing stepped

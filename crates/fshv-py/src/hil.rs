@@ -142,18 +142,33 @@ pub(crate) struct PyPlantServer {
 }
 
 impl PyPlantServer {
-    /// Joins the serving thread (without the GIL) and keeps its outcome.
-    fn join(&self, py: Python<'_>, st: &mut State) {
-        if let State::Serving(_) = st {
-            let State::Serving(h) = std::mem::replace(st, State::Taken) else {
-                unreachable!()
-            };
-            let out = py.detach(|| h.join());
-            *st = State::Finished(match out {
-                Ok(r) => r.map(Box::new).map_err(|e| e.to_string()),
-                Err(_) => Err("the server thread panicked".into()),
-            });
-        }
+    /// The state, locked; only ever held with the GIL and never across a wait for it.
+    fn state(&self) -> PyResult<std::sync::MutexGuard<'_, State>> {
+        self.state
+            .lock()
+            .map_err(|_| PyRuntimeError::new_err("the PlantServer is unusable: a call panicked"))
+    }
+
+    /// Joins the serving thread (without the GIL) and keeps its outcome. The lock is not
+    /// held while joining: another thread's `running` (GIL held, waiting for the lock)
+    /// would otherwise keep this one from taking the GIL back.
+    fn join(&self, py: Python<'_>) -> PyResult<()> {
+        let h = {
+            let mut st = self.state()?;
+            match std::mem::replace(&mut *st, State::Taken) {
+                State::Serving(h) => h,
+                other => {
+                    *st = other;
+                    return Ok(());
+                }
+            }
+        };
+        let out = py.detach(|| h.join());
+        *self.state()? = State::Finished(match out {
+            Ok(r) => r.map(Box::new).map_err(|e| e.to_string()),
+            Err(_) => Err("the server thread panicked".into()),
+        });
+        Ok(())
     }
 
     fn outcome<'py>(&self, py: Python<'py>, st: &mut State) -> PyResult<Bound<'py, PyDict>> {
@@ -227,13 +242,13 @@ impl PyPlantServer {
 
     /// True while the session is being served.
     #[getter]
-    fn running(&self) -> bool {
-        matches!(&*self.state.lock().unwrap(), State::Serving(h) if !h.is_finished())
+    fn running(&self) -> PyResult<bool> {
+        Ok(matches!(&*self.state()?, State::Serving(h) if !h.is_finished()))
     }
 
     /// Starts serving on a thread of its own.
     fn start(&self) -> PyResult<()> {
-        let mut st = self.state.lock().unwrap();
+        let mut st = self.state()?;
         match std::mem::replace(&mut *st, State::Taken) {
             State::Ready(server) => {
                 let stop = self.stop.clone();
@@ -258,16 +273,13 @@ impl PyPlantServer {
     ) -> PyResult<Option<Bound<'py, PyDict>>> {
         let t0 = Instant::now();
         loop {
-            {
-                let mut st = self.state.lock().unwrap();
-                match &*st {
-                    State::Serving(h) if !h.is_finished() => {}
-                    State::Serving(_) => {
-                        self.join(py, &mut st);
-                        return self.outcome(py, &mut st).map(Some);
-                    }
-                    _ => return self.outcome(py, &mut st).map(Some),
-                }
+            let finished = match &*self.state()? {
+                State::Serving(h) => h.is_finished(),
+                _ => true,
+            };
+            if finished {
+                self.join(py)?;
+                return self.outcome(py, &mut *self.state()?).map(Some);
             }
             if timeout.is_some_and(|t| t0.elapsed().as_secs_f64() >= t) {
                 return Ok(None);
@@ -275,8 +287,7 @@ impl PyPlantServer {
             py.detach(|| std::thread::sleep(Duration::from_millis(20)));
             if let Err(e) = py.check_signals() {
                 self.stop.store(true, Ordering::Relaxed);
-                let mut st = self.state.lock().unwrap();
-                self.join(py, &mut st);
+                self.join(py)?;
                 return Err(e);
             }
         }
@@ -285,15 +296,17 @@ impl PyPlantServer {
     /// Stops the session (the server sends its end frame) and returns the report.
     fn stop<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
         self.stop.store(true, Ordering::Relaxed);
-        let mut st = self.state.lock().unwrap();
-        if let State::Ready(_) = &*st {
-            *st = State::Finished(Ok(Box::new(Report {
-                stopped: Some("stopped before it was started".into()),
-                ..Default::default()
-            })));
+        {
+            let mut st = self.state()?;
+            if let State::Ready(_) = &*st {
+                *st = State::Finished(Ok(Box::new(Report {
+                    stopped: Some("stopped before it was started".into()),
+                    ..Default::default()
+                })));
+            }
         }
-        self.join(py, &mut st);
-        self.outcome(py, &mut st)
+        self.join(py)?;
+        self.outcome(py, &mut *self.state()?)
     }
 }
 
@@ -324,9 +337,9 @@ pub(crate) fn hil_client<'py>(
     let sim =
         Simulator::new(config_of(&as_dict(config, "Simulator config")?)?).map_err(value_error)?;
     let rate = rate_of(rate)?;
-    if !(timeout.is_finite() && timeout > 0.0) {
+    if !(timeout > 0.0 && timeout <= 86_400.0) {
         return Err(PyValueError::new_err(format!(
-            "invalid timeout = {timeout}: must be finite and > 0 (s)"
+            "invalid timeout = {timeout:?}: must be > 0 and <= 86400 (s)"
         )));
     }
     let mut fw = Firmware::new(&sim, course, rate).map_err(value_error)?;
@@ -402,6 +415,14 @@ impl PyStepper {
     /// lock deadlocked another thread's `sensors()` (it waits for the lock, holding the
     /// GIL the step needs to return).
     fn step(&self, command: (f64, f64)) -> PyResult<[f64; 9]> {
+        for (i, v) in [command.0, command.1].into_iter().enumerate() {
+            if !v.is_finite() {
+                // as the wire decoder refuses them: the plant would carry on with NaN
+                return Err(PyValueError::new_err(format!(
+                    "invalid command[{i}] = {v}: must be finite"
+                )));
+            }
+        }
         self.stepper()?
             .step([command.0, command.1])
             .map(tuple9)

@@ -498,6 +498,11 @@ impl Receiver<'_> {
                     if let Some(v) = self.classify(n, from, seq, c) {
                         return Ok(Some(v));
                     }
+                    // a flood of other datagrams must not keep the step from timing out
+                    // or the session from stopping
+                    if left.is_zero() || stop.load(Ordering::Relaxed) {
+                        return Ok(None);
+                    }
                 }
                 Got::Nothing => {
                     if left.is_zero() || stop.load(Ordering::Relaxed) {
