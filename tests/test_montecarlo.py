@@ -440,3 +440,11 @@ def test_a_failed_batch_still_closes_its_progress(capsys):
         fshv.monte_carlo(8, 30.0, 0.1, executor=Failing(), chunk_size=4, progress=True)
     # off a terminal the bar is a summary line, written when it closes
     assert "monte_carlo rise_dob: 0 of 8 runs done in" in capsys.readouterr().err
+
+
+def test_the_ecdf_levels_off_at_the_fraction_of_runs_that_settled():
+    r = fshv.monte_carlo(8, 30.0, 2.0, progress=False)
+    r.metrics["settling_time_s"] = np.array([1.0, 2.0, 3.0, 4.0, 5.0, 6.0, np.nan, np.nan])
+    fig = r.plot(metrics=["settling_time_s"])
+    (line,) = fig.axes[1].get_lines()
+    assert line.get_ydata()[-1] == pytest.approx(6 / 8)  # 2 of 8 never settled

@@ -619,3 +619,18 @@ def test_a_non_finite_course_is_named_in_degrees_as_given(bad):
     ):
         with pytest.raises(ValueError, match=r"invalid course_deg = .*: must be finite \(deg\)"):
             call()
+
+
+def test_ctrl_c_in_any_cli_command_exits_130_with_a_message():
+    import signal
+    import subprocess
+    import sys
+
+    cmd = [sys.executable, "-m", "fshv.cli", "montecarlo", "--runs", "100000"]
+    cmd += ["--duration", "600", "--no-progress"]
+    p = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    assert p.stdout.readline().startswith("fshv montecarlo:")  # under way
+    p.send_signal(signal.SIGINT)
+    _, err = p.communicate(timeout=120)
+    assert p.returncode == 130 and "fshv: interrupted" in err, (p.returncode, err)
+    assert "Traceback" not in err

@@ -265,3 +265,14 @@ def test_gamma_is_refused_with_the_ittc_spectrum_whatever_its_value():
 def test_a_plant_dict_names_its_own_fields():
     with pytest.raises(TypeError, match="unknown plant_vessel field"):
         fshv.Simulator(plant_vessel={"nope": 1.0})
+
+
+def test_the_u_c_panel_draws_every_substep_when_the_fast_log_is_kept():
+    from fshv.plotting import plot_trajectory
+
+    for fast_log, n, label in ((True, 2001, "u_c,R rise_dob"), (False, 101, "first substep")):
+        tr = fshv.Simulator().run(30.0, 1.0, fast_log=fast_log)
+        fig = plot_trajectory(tr)
+        ax = next(a for a in fig.axes if any("u_c,R" in ln.get_label() for ln in a.get_lines()))
+        line = next(ln for ln in ax.get_lines() if "u_c,R" in ln.get_label())
+        assert len(line.get_xdata()) == n and label in line.get_label()

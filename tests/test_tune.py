@@ -338,3 +338,8 @@ def test_study_fair_refuses_bad_budgets_before_tuning(flags, match, capsys, tmp_
     args = ["study", "fair", "--trials", "2", "--duration", "1", "--no-progress", "--out"]
     assert main([*args, str(out), *flags]) == 2
     assert match in capsys.readouterr().err and not out.exists()
+
+
+def test_tune_refuses_no_runs():
+    with pytest.raises(ValueError, match="invalid n_runs = 0"):
+        fshv.tune(SF, 0, 30.0, 1.0, objective="p95:rms_roll_deg", trials=2)

@@ -228,8 +228,8 @@ def _tune(a: argparse.Namespace) -> int:
     )
     dt = time.perf_counter() - t0
     print(
-        f"fshv tune {sim.controller}: {a.trials} trials x {a.runs} runs of {a.duration:g} s "
-        f"({sampler}, seed {a.seed}) in {dt:.1f} s"
+        f"fshv tune {sim.controller}: {len(r.history)} trials x {a.runs} runs of "
+        f"{a.duration:g} s ({sampler}, seed {a.seed}) in {dt:.1f} s"
     )
     print(r.summary())
     if r.gains is None:

@@ -12,6 +12,7 @@ import sys
 import time
 from typing import Any, Dict, List, Optional, Sequence, Tuple
 
+from ._interrupt import latched
 from .montecarlo import Range, SeaDistribution, Uncertainty, monte_carlo
 from .scenarios import SERVO_DISTURBANCE, perturbed_plant
 from .sea import Sea
@@ -451,8 +452,8 @@ def main(argv: Optional[List[str]] = None) -> int:
     -------
     int
         The exit code: 0, or 2 after printing a ``ValueError``/``TypeError`` as
-        ``fshv: error: ...``, or 130 after Ctrl-C of ``montecarlo --store`` (printing how
-        many runs are saved and how to resume).
+        ``fshv: error: ...``, or 130 after Ctrl-C (``fshv: interrupted``; with
+        ``montecarlo --store``, how many runs are saved and how to resume).
 
     Raises
     ------
@@ -504,28 +505,33 @@ def main(argv: Optional[List[str]] = None) -> int:
     _add_hil(sub)
     a = p.parse_args(argv)
     try:
-        if a.cmd == "demo":
-            return demo(a.out, a.course, a.duration, a.hs, a.seed, a.realistic)
-        if a.cmd == "paper":
-            return paper(a.out, a.duration, a.seed, not a.no_progress, a.seeds, a.sampling_seeds)
-        if a.cmd == "montecarlo":
-            return montecarlo(a)
-        if a.cmd == "hil":
-            return hil(a)
-        code = _cli_stats.run(a)
-        code = _cli_study.run(a) if code is None else code
-        if code is not None:
-            return code
+        # a Ctrl-C that a finalizer swallows is still seen by the batches' loops
+        with latched():
+            return _dispatch(a)
     except (ValueError, TypeError) as e:
         print(f"fshv: error: {e}", file=sys.stderr)
         return 2
     except KeyboardInterrupt as e:
-        if a.cmd == "montecarlo" and a.store is not None:
-            # the message says how many runs are saved and how to resume
-            print(f"fshv: {e}", file=sys.stderr)
-            return 130
-        raise
-    return 1
+        # with a store the message says how many runs are saved and how to resume
+        print(f"fshv: {str(e) or 'interrupted'}", file=sys.stderr)
+        return 130
+
+
+def _dispatch(a: argparse.Namespace) -> int:
+    """Runs the parsed command; its exit code."""
+    if a.cmd == "demo":
+        return demo(a.out, a.course, a.duration, a.hs, a.seed, a.realistic)
+    if a.cmd == "paper":
+        return paper(a.out, a.duration, a.seed, not a.no_progress, a.seeds, a.sampling_seeds)
+    if a.cmd == "montecarlo":
+        return montecarlo(a)
+    if a.cmd == "hil":
+        return hil(a)
+    from . import _cli_stats, _cli_study
+
+    code = _cli_stats.run(a)
+    code = _cli_study.run(a) if code is None else code
+    return 1 if code is None else code
 
 
 if __name__ == "__main__":  # pragma: no cover

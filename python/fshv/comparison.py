@@ -12,9 +12,10 @@ intervals, a p-value and the fraction of draws in which ``a`` is better;
 
 Statistics (all of one pair set, ``d = a − b``):
 
-- pairs in which either value is NaN (e.g. a run that never settled) or either run
-  diverged are left out of ``d`` and counted in ``n_excluded`` (a diverged run's metrics
-  are those of its truncated log, not comparable); ``n`` is the pairs used;
+- pairs in which either value is NaN or either run diverged are left out of ``d`` and
+  counted in ``n_excluded`` (a diverged run's metrics are those of its truncated log, not
+  comparable); ``n`` is the pairs used. A run that never settled is not NaN here: it
+  counts as settling at the end of its run (:func:`compare_results`, a lower bound);
 - ``ci_low``/``ci_high``: ``scipy.stats.bootstrap`` of the mean of ``d`` (resampling the
   pairs, BCa, ``n_boot`` resamples, seeded); ``median_ci_low``/``median_ci_high`` the same
   for the median with the percentile method (BCa's jackknife is unreliable for the

@@ -270,14 +270,17 @@ class MonteCarloResult:
         fig, ax = plt.subplots(2, len(metrics), figsize=(3.2 * len(metrics), 6), squeeze=False)
         for j, name in enumerate(metrics):
             vals = [np.asarray(r.metrics[name], dtype=float) for r in results]
+            totals = [
+                len(v) for v in vals
+            ]  # the ECDF over every run: NaN (never settled) never arrives
             vals = [v[np.isfinite(v)] for v in vals]
             allv = np.concatenate(vals) if vals else np.empty(0)
             bins = np.histogram_bin_edges(allv, bins=30) if len(allv) else 10
-            for v, lab in zip(vals, labels):
+            for v, lab, total in zip(vals, labels, totals):
                 ax[0, j].hist(v, bins=bins, alpha=0.5, label=lab)
                 xs = np.sort(v)
                 ax[1, j].step(
-                    xs, np.arange(1, len(xs) + 1) / max(len(xs), 1), where="post", label=lab
+                    xs, np.arange(1, len(xs) + 1) / max(total, 1), where="post", label=lab
                 )
             ax[0, j].set_title(name, fontsize=9)
             ax[1, j].set_xlabel(name, fontsize=8)

@@ -53,8 +53,15 @@ def plot_trajectory(
         ax[1].plot(tr.t, np.degrees(tr.roll), ls, label=f"φ {lab}")
         ax[2].plot(tr.t, np.degrees(tr.delta[:, 0]), ls, label=f"δ_R {lab}")
         ax[2].plot(tr.t, np.degrees(tr.delta[:, 1]), ls, label=f"δ_A {lab}")
-        ax[3].plot(tr.t, tr.u_c[:, 0], ls, label=f"u_c,R {lab}")
-        ax[3].plot(tr.t, tr.u_c[:, 1], ls, label=f"u_c,A {lab}")
+        # u_c of every substep when the run kept its fast log; else each tick's first
+        # (under the zero-order hold the peak of its spike), and the label says so
+        t_u, u, what = (
+            (tr.fast.t, tr.fast.u_c, "")
+            if tr.fast is not None
+            else (tr.t, tr.u_c, ", first substep of each tick")
+        )
+        ax[3].plot(t_u, u[:, 0], ls, label=f"u_c,R {lab}{what}")
+        ax[3].plot(t_u, u[:, 1], ls, label=f"u_c,A {lab}{what}")
     ax[0].plot(traj.t, np.degrees(traj.yaw_ref), ":", color="k", label="ψ_d (reference)")
     ax[0].axhline(traj.course_deg, color="grey", lw=0.8, label="ψ_c (command)")
     ax[0].set_ylabel("heading (deg)")

@@ -287,6 +287,9 @@ def tune(
     cons = _constraint_specs(constraints)
     if isinstance(trials, bool) or not isinstance(trials, (int, np.integer)) or trials < 1:
         raise ValueError(f"invalid trials = {trials!r}: must be an integer >= 1")
+    # a statistic of no runs is no objective (np.percentile of nothing raised IndexError)
+    if isinstance(n_runs, bool) or not isinstance(n_runs, (int, np.integer)) or n_runs < 1:
+        raise ValueError(f"invalid n_runs = {n_runs!r}: must be an integer >= 1")
     if sampler == "cmaes" and len(objectives) == 2:
         raise ValueError("two objectives need sampler='nsga2' (CMA-ES takes one)")
     fresh_seed = seed + 1 if fresh_seed is None else fresh_seed

@@ -89,8 +89,10 @@ def _time_scale_figures(study: Study) -> List[str]:
                 ax_s.plot(tr.t, np.degrees(angle), label=LABELS[ctl], **STYLE[ctl])
                 f = tr.fast
                 m = study.simulators[(case.key, ctl)].fast_substeps
-                k = int(round(FAST_WINDOW_S / float(f.t[1] - f.t[0]))) + 1
+                # the window, or the whole run when it is shorter
+                k = min(int(round(FAST_WINDOW_S / float(f.t[1] - f.t[0]))) + 1, len(f.t))
                 cmd = np.repeat(tr.delta_cmd[:, surface], m)[:k]
+                k = min(k, len(cmd))
                 ax_f.plot(
                     f.t[:k] * 1e3,
                     np.degrees(f.delta[:k, surface]),
@@ -123,7 +125,7 @@ def _time_scale_figures(study: Study) -> List[str]:
             lag = study.servo_lag_s[case.key][SURFACES[surface]]
             f = tr.fast
             t_mark = 0.6 * FAST_WINDOW_S
-            j = int(round(t_mark / float(f.t[1] - f.t[0])))
+            j = min(int(round(t_mark / float(f.t[1] - f.t[0]))), len(f.t) - 1)
             yv = float(np.degrees(f.delta[j, surface]))
             ax_f.annotate(
                 "",
