@@ -144,15 +144,7 @@ fn benches(c: &mut Criterion) {
     });
     g.finish();
 
-    let floor = || {
-        let mut acc = 0.0;
-        for k in 0..24_000u32 {
-            // a state along a turn, so nothing is loop-invariant
-            let t = k as f64 * 0.0025;
-            acc += field.moment(black_box(t), 23.15 * t, 0.3 * t, 0.01 * t)[0];
-        }
-        black_box(acc)
-    };
+    let floor = || field.floor_workload();
     let mut g = c.benchmark_group("floor");
     g.sample_size(20);
     g.bench_function("24000_wave_moments", |b| b.iter(floor));

@@ -52,15 +52,7 @@ fn time_against_floor(sim: &Simulator, sea: &Components, o: &RunOptions, runs: u
     use std::hint::black_box;
     use std::time::Instant;
     let field = sim.wave_field(sea).expect("the bench's field");
-    let floor = || {
-        let mut acc = 0.0;
-        for k in 0..24_000u32 {
-            // the bench's floor: a state along a turn, so nothing is loop-invariant
-            let t = k as f64 * 0.0025;
-            acc += field.moment(black_box(t), 23.15 * t, 0.3 * t, 0.01 * t)[0];
-        }
-        black_box(acc)
-    };
+    let floor = || field.floor_workload();
     let (mut t_run, mut t_floor) = (Vec::new(), Vec::new());
     for _ in 0..runs {
         let t0 = Instant::now();

@@ -332,13 +332,17 @@ def interrupt(script, after):
     import time
 
     p = subprocess.Popen([sys.executable, "-c", script], stdout=subprocess.PIPE, text=True)
-    assert p.stdout.readline().strip() == "ready"
-    time.sleep(after)
-    sent = time.perf_counter()
-    p.send_signal(signal.SIGINT)
-    line = p.stdout.readline()
-    waited = time.perf_counter() - sent
-    p.communicate(timeout=30)
+    try:
+        assert p.stdout.readline().strip() == "ready"
+        time.sleep(after)
+        sent = time.perf_counter()
+        p.send_signal(signal.SIGINT)
+        line = p.stdout.readline()
+        waited = time.perf_counter() - sent
+        p.communicate(timeout=30)
+    finally:
+        p.kill()  # a run that did not stop must not outlive the test
+        p.wait()
     return p.returncode, line, waited
 
 
@@ -629,8 +633,12 @@ def test_ctrl_c_in_any_cli_command_exits_130_with_a_message():
     cmd = [sys.executable, "-m", "fshv.cli", "montecarlo", "--runs", "100000"]
     cmd += ["--duration", "600", "--no-progress"]
     p = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-    assert p.stdout.readline().startswith("fshv montecarlo:")  # under way
-    p.send_signal(signal.SIGINT)
-    _, err = p.communicate(timeout=120)
+    try:
+        assert p.stdout.readline().startswith("fshv montecarlo:")  # under way
+        p.send_signal(signal.SIGINT)
+        _, err = p.communicate(timeout=120)
+    finally:
+        p.kill()  # a hung batch of 100,000 long runs must not outlive the test
+        p.wait()
     assert p.returncode == 130 and "fshv: interrupted" in err, (p.returncode, err)
     assert "Traceback" not in err

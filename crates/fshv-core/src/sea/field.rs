@@ -309,6 +309,20 @@ impl WaveField {
         p.done = Some(self.b * Vector2::new(sum(p.acc.0), sum(p.acc.1)));
     }
 
+    /// The wave-moment work of one 60 s run alone (issue 13's floor): 24,000 moments
+    /// (4 RK4 stages × 6,000 ticks) at states along a turn, so that nothing is
+    /// loop-invariant; the sum of their roll moments. One definition for the criterion
+    /// bench and `examples/profile_run`.
+    pub fn floor_workload(&self) -> f64 {
+        use core::hint::black_box;
+        let mut acc = 0.0;
+        for k in 0..24_000u32 {
+            let t = k as f64 * 0.0025;
+            acc += self.moment(black_box(t), 23.15 * t, 0.3 * t, 0.01 * t)[0];
+        }
+        black_box(acc)
+    }
+
     /// Number of components.
     pub fn len(&self) -> usize {
         self.n
