@@ -17,7 +17,7 @@ use pyo3::exceptions::{PyOSError, PyRuntimeError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 use std::sync::atomic::{AtomicBool, Ordering};
-use std::sync::{Arc, Mutex};
+use std::sync::{Arc, Mutex, MutexGuard};
 use std::thread::JoinHandle;
 use std::time::{Duration, Instant};
 
@@ -143,10 +143,8 @@ pub(crate) struct PyPlantServer {
 
 impl PyPlantServer {
     /// The state, locked; only ever held with the GIL and never across a wait for it.
-    fn state(&self) -> PyResult<std::sync::MutexGuard<'_, State>> {
-        self.state
-            .lock()
-            .map_err(|_| PyRuntimeError::new_err("the PlantServer is unusable: a call panicked"))
+    fn state(&self) -> PyResult<MutexGuard<'_, State>> {
+        locked(&self.state, "PlantServer")
     }
 
     /// Joins the serving thread (without the GIL) and keeps its outcome. The lock is not
@@ -433,11 +431,13 @@ impl PyStepper {
 impl PyStepper {
     /// The stepper, locked (only ever with the GIL held, so no two threads can wait on
     /// each other); an error, not a panic, if a step panicked while holding it.
-    fn stepper(&self) -> PyResult<std::sync::MutexGuard<'_, Stepper>> {
-        self.inner.lock().map_err(|_| {
-            pyo3::exceptions::PyRuntimeError::new_err(
-                "the Stepper is unusable: an earlier step panicked",
-            )
-        })
+    fn stepper(&self) -> PyResult<MutexGuard<'_, Stepper>> {
+        locked(&self.inner, "Stepper")
     }
+}
+
+/// `m` locked, or a RuntimeError naming `what` if a call panicked while holding it.
+fn locked<'a, T>(m: &'a Mutex<T>, what: &str) -> PyResult<MutexGuard<'a, T>> {
+    m.lock()
+        .map_err(|_| PyRuntimeError::new_err(format!("the {what} is unusable: a call panicked")))
 }

@@ -5,7 +5,7 @@
 //! equals `Simulator::run` bit for bit.
 use super::frame::{Body, Frame, Sensors, MAX_FRAME_LEN};
 use super::server::Rate;
-use crate::control::{CommandHold, ReferenceModel, VesselMeasurement};
+use crate::control::{CommandHold, ReferenceModel, StepFast, VesselMeasurement};
 use crate::error::Result;
 use crate::sim::{Fast, Simulator, Slow};
 use nalgebra::Vector2;
@@ -173,7 +173,7 @@ impl Firmware {
                 let z1 = Vector2::new(s.delta[0], s.delta[1]);
                 let z2 = Vector2::new(s.delta_rate[0], s.delta_rate[1]);
                 let j = (seq % self.m) as usize;
-                match fast.step(&self.hold.at(j), &z1, &z2) {
+                match fast.step_fast(&self.hold.at(j), &z1, &z2) {
                     Ok(out) => self.u_c = out.u_c,
                     Err(_) => self.refused += 1,
                 }

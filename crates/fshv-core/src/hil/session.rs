@@ -5,6 +5,7 @@
 use super::frame::Sensors;
 use super::server::Rate;
 use crate::control::CommandHold;
+use crate::control::StepFast;
 use crate::error::{check, Result};
 use crate::sea::{Components, WaveField};
 use crate::sensors::Sensors as SensorModel;
@@ -172,7 +173,7 @@ impl<'a> PlantLoop<'a> {
                         }
                         (_, None) => self.plant.flaps(),
                     };
-                    match fast.step(&self.hold.at(j), &z1, &z2) {
+                    match fast.step_fast(&self.hold.at(j), &z1, &z2) {
                         Ok(out) => self.last_u = out.u_c,
                         Err(_) => self.fast_refused += 1,
                     }

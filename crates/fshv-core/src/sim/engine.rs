@@ -39,12 +39,11 @@ pub(crate) enum Fast<T: Real> {
     Fb(ServoFeedback<T>),
 }
 
-impl<T: Real> Fast<T> {
-    /// The controller's `step` bit for bit, errors included, by its `step_fast` (one
-    /// finiteness branch a substep); the HIL plant's loop (the simulator's substeps call
-    /// each law's own, [`substeps_measured`]).
+/// Either law behind the same trait: the HIL plant's loop dispatches per substep (the
+/// simulator's substeps call each law's own, [`substeps_measured`]).
+impl<T: Real> StepFast<T> for Fast<T> {
     #[inline(always)]
-    pub(crate) fn step(
+    fn step_fast(
         &mut self,
         cmd: &Vector2<T>,
         z1: &Vector2<T>,

@@ -1,7 +1,7 @@
 //! The closed loop end to end: calm-water turns, frames, divergence, the multi-rate
 //! scheme against a monolithic RK4, cancellation, the fast wave path, refusals.
 use super::*;
-use crate::control::{Gains, VesselMeasurement};
+use crate::control::{Gains, StepFast, VesselMeasurement};
 use crate::model::Vessel;
 use crate::sea::Spectrum;
 use nalgebra::{SVector, Vector2};
@@ -161,7 +161,7 @@ fn monolithic(cfg: &SimConfig, o: &RunOptions, sea: &Components) -> Vec<f64> {
         let s = slow.step(&y, &refm.output()).unwrap();
         for j in 0..m {
             let out = fast
-                .step(
+                .step_fast(
                     &s.delta_cmd,
                     &Vector2::new(w[6], w[7]),
                     &Vector2::new(w[8], w[9]),
