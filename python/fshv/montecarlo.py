@@ -227,16 +227,22 @@ def monte_carlo(
     )
     try:
         with _store.writing(st, n_runs), latched() as interrupted:
+
+            def finished(a: int, b: int, part: Dict[str, Any]) -> None:
+                """Chunk a..b is done: kept, stored, counted; then a Ctrl-C that a
+                finalizer swallowed stops the batch."""
+                parts[a] = part
+                if st is not None:
+                    st.write(part)
+                bar.step(n=b - a)
+                if interrupted():
+                    raise KeyboardInterrupt
+
             if executor is None:
                 # Ctrl-C inside a chunk: the Rust side stops its runs and threads within tens of
                 # ms and raises KeyboardInterrupt here.
                 for a, b in chunks:
-                    parts[a] = run_chunk(spec, a, b, workers)
-                    if st is not None:
-                        st.write(parts[a])
-                    bar.step(n=b - a)
-                    if interrupted():  # a Ctrl-C a finalizer swallowed
-                        raise KeyboardInterrupt
+                    finished(a, b, run_chunk(spec, a, b, workers))
             else:
                 from concurrent.futures import as_completed
 
@@ -247,13 +253,7 @@ def monte_carlo(
                     # chunks are written here, in the client, as they complete: a worker that
                     # dies mid-chunk leaves nothing in the store, and its retry is the same chunk
                     for f in as_completed(futures):
-                        a, b = futures[f]
-                        parts[a] = f.result()
-                        if st is not None:
-                            st.write(parts[a])
-                        bar.step(n=b - a)
-                        if interrupted():
-                            raise KeyboardInterrupt
+                        finished(*futures[f], f.result())
                 except BaseException:
                     # Ctrl-C or a failed chunk: drop what has not started; chunks already running
                     # in other processes finish there on their own.
