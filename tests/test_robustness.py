@@ -640,5 +640,51 @@ def test_ctrl_c_in_any_cli_command_exits_130_with_a_message():
     finally:
         p.kill()  # a hung batch of 100,000 long runs must not outlive the test
         p.wait()
-    assert p.returncode == 130 and "fshv: interrupted" in err, (p.returncode, err)
-    assert "Traceback" not in err
+    assert p.returncode == 130 and err.rstrip().endswith("fshv: interrupted"), err
+    # no traceback of the command's; Python's own report of an interrupt it swallowed in
+    # a finalizer ("Exception ignored in", which the latch then acted on) may precede it
+    assert err.count("Traceback") == err.count("Exception ignored"), err
+
+
+SWALLOWED_BEFORE_A_CHUNK = r"""
+import os, signal
+import fshv
+from fshv import montecarlo
+
+class Swallow:
+    def __del__(self):
+        os.kill(os.getpid(), signal.SIGINT)
+        for _ in range(10_000):
+            pass
+
+real = montecarlo.run_chunk
+def run_chunk(*args):
+    Swallow()  # swallowed just before the chunk: no signal is pending during it
+    return real(*args)
+
+montecarlo.run_chunk = run_chunk
+try:
+    # one chunk of 2,000 runs of an hour: hours, unless the batch's poll sees the latch
+    fshv.monte_carlo(2000, 30.0, 3600.0, chunk_size=2000, workers=1, progress=False)
+    print("finished")
+except KeyboardInterrupt:
+    print("interrupted")
+"""
+
+
+def test_a_ctrl_c_swallowed_just_before_a_chunk_stops_that_chunk():
+    import subprocess
+    import sys
+
+    p = subprocess.Popen(
+        [sys.executable, "-c", SWALLOWED_BEFORE_A_CHUNK],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
+    try:
+        out, err = p.communicate(timeout=120)  # only a guard: the chunk alone takes hours
+    finally:
+        p.kill()
+        p.wait()
+    assert "Exception ignored" in err and out.strip() == "interrupted", out + err

@@ -34,7 +34,7 @@ pub(crate) fn detach_polling<T: Send>(
         work(&mut || {
             if on_main && pending.is_none() && polled.elapsed() >= RUN_SIGNAL_POLL {
                 polled = Instant::now();
-                pending = Python::attach(|py| py.check_signals()).err();
+                pending = Python::attach(signals).err();
             }
             pending.is_some()
         })
@@ -65,7 +65,7 @@ pub(crate) fn detach_interruptible<T: Send>(
                     Ok(out) => return out,
                     Err(std::sync::mpsc::RecvTimeoutError::Timeout) => {
                         if pending.is_none() {
-                            if let Err(e) = Python::attach(|py| py.check_signals()) {
+                            if let Err(e) = Python::attach(signals) {
                                 pending = Some(e);
                                 cancel.store(true, Ordering::Relaxed);
                             }
@@ -89,4 +89,20 @@ fn outcome<T>(out: fshv_core::error::Result<T>, pending: Option<PyErr>) -> PyRes
         (Ok(v), None) => Ok(v),
         (Err(e), None) => Err(value_error(e)),
     }
+}
+
+/// Python's signal handlers, then the package's Ctrl-C latch (`fshv._interrupt`): an
+/// interrupt that a finalizer swallowed before this call began is not pending as a
+/// signal any more, but the latch recorded it, and a long chunk must not run on.
+fn signals(py: Python<'_>) -> PyResult<()> {
+    py.check_signals()?;
+    let hit = py
+        .import("fshv._interrupt")
+        .and_then(|m| m.getattr("_hits"))
+        .and_then(|h| h.len())
+        .is_ok_and(|n| n > 0);
+    if hit {
+        return Err(pyo3::exceptions::PyKeyboardInterrupt::new_err(()));
+    }
+    Ok(())
 }
