@@ -18,7 +18,7 @@ import time
 from pathlib import Path
 
 import fshv
-from fshv import store
+from fshv.batch import store
 
 
 def main() -> None:

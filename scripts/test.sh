@@ -24,6 +24,9 @@ cargo fmt --all --check
 $py -m ruff format --check python tests benches scripts
 $py -m ruff check python tests benches scripts
 
+step "layers: lint-imports (the contracts in pyproject.toml)"
+.venv/bin/lint-imports --no-cache
+
 step "clippy (all targets, warnings are errors)"
 cargo clippy --workspace --all-targets --quiet -- -D warnings
 # the firmware's build too: code only the simulator uses must not linger there unused

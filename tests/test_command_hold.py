@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 import fshv
-from fshv.scenarios import SERVO_DISTURBANCE, paper_sea, perturbed_plant
+from fshv.model.presets import SERVO_DISTURBANCE, paper_sea, perturbed_plant
 
 T_F = 0.0005  # the default T_f, kept while T_s changes
 

@@ -326,7 +326,7 @@ def test_fmu_run_by_fmpy_matches_the_in_process_plant(tmp_path, sea, sensors):
     """With a sensor model the FMU's outputs are the run's measurements (same seed)."""
     fmpy = pytest.importorskip("fmpy", reason="the [fmu] extra: pip install fshv[fmu]")
     pytest.importorskip("pythonfmu", reason="the [fmu] extra: pip install fshv[fmu]")
-    from fshv.fmu import build_fmu
+    from fshv.hil import build_fmu
 
     sim = Simulator(sensors=None if sensors is None else fshv.Sensors.typical())
     tr = sim.run(40.0, 2.0, sea=sea, servo_disturbance=DIST, seed=5, fast_log=True)
@@ -404,7 +404,7 @@ def test_a_long_repr_with_wide_characters_is_cut_not_panicked():
 
 def test_build_fmu_takes_a_numpy_servo_disturbance(tmp_path):
     pytest.importorskip("pythonfmu", reason="the [fmu] extra: pip install fshv[fmu]")
-    from fshv.fmu import build_fmu
+    from fshv.hil import build_fmu
 
     path = build_fmu(tmp_path, Simulator(), 1.0, servo_disturbance=np.array([10.0, -5.0]))
     assert path.exists() and path.stat().st_size > 0

@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 
 import fshv
-from fshv import montecarlo
+from fshv.batch import montecarlo
 
 SEA = fshv.SeaDistribution(hs=(0.5, 2.5), direction_deg=(0.0, 360.0), n_components=20)
 UNC = fshv.Uncertainty(vessel=0.2, servo=0.1, servo_disturbance=(2.0, 1.0))

@@ -11,10 +11,10 @@ import numpy as np
 import pytest
 
 import fshv
-from fshv import paper
 from fshv.analysis import time_scales
 from fshv.cli import main
-from fshv.scenarios import SERVO_DISTURBANCE, paper_sea, perturbed_plant
+from fshv.model.presets import SERVO_DISTURBANCE, paper_sea, perturbed_plant
+from fshv.studies import paper
 
 PNG = b"\x89PNG\r\n\x1a\n"
 
@@ -320,7 +320,7 @@ def test_report_quotes_the_paper_gains_from_gains_paper(study, report, tmp_path,
 
 
 def test_report_describes_the_perturbed_plant_from_scenarios(study, report, tmp_path, monkeypatch):
-    from fshv import scenarios
+    from fshv.model import presets as scenarios
 
     assert f"({scenarios.describe_perturbation()})" in report
     assert "roll damping +20 %" in report and "servo a2 +10 % (rudder) / −10 % (aileron)" in report
@@ -363,7 +363,7 @@ def test_report_notes_missing_python_control_in_one_line(study, tmp_path, monkey
     import dataclasses
     import sys
 
-    from fshv.paper.study import _margins_section
+    from fshv.studies.paper.study import _margins_section
 
     monkeypatch.setitem(sys.modules, "control", None)  # import control raises ImportError
     lines = _margins_section()
@@ -377,8 +377,9 @@ def test_report_notes_missing_python_control_in_one_line(study, tmp_path, monkey
 
 
 def test_a_tie_is_said_and_a_turn_that_does_not_end_is_not_timed():
-    from fshv.paper.cases import CLAIMS
-    from fshv.paper.report import _turn_end, _verdict_cell
+    from fshv.studies.paper._format import verdict_cell as _verdict_cell
+    from fshv.studies.paper.cases import CLAIMS
+    from fshv.studies.paper.report import _turn_end
 
     amp = next(c for c in CLAIMS if "max_u_c_r" in c.metrics)
     tie = {"rise_dob": {"max_u_c_r": 1.0, "max_u_c_a": 1.0}}

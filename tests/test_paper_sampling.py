@@ -10,10 +10,10 @@ import re
 import pytest
 
 import fshv
-from fshv import paper
 from fshv.cli import main
-from fshv.comparison import DOES_NOT_HOLD, HOLDS, UNDECIDED, combine, verdict
-from fshv.paper.sampling import (
+from fshv.stats import DOES_NOT_HOLD, HOLDS, UNDECIDED, combine, verdict
+from fshv.studies import paper
+from fshv.studies.paper.sampling import (
     FAST_DT,
     SLOW_DTS,
     SUBTITLE,
@@ -21,8 +21,8 @@ from fshv.paper.sampling import (
     fast_substeps,
     sampling_section,
 )
-from fshv.paper.sampling import HOLDS as COMMAND_HOLDS
-from fshv.paper.statistics import TITLE, overall_verdict
+from fshv.studies.paper.sampling import HOLDS as COMMAND_HOLDS
+from fshv.studies.paper.statistics import TITLE, overall_verdict
 
 N = 2
 VERDICTS = {HOLDS, DOES_NOT_HOLD, UNDECIDED}
@@ -167,7 +167,7 @@ def test_sampling_seeds_zero_leaves_it_out_and_negative_is_refused(tmp_path):
 
 
 def test_cli_passes_sampling_seeds(monkeypatch, tmp_path):
-    import fshv.cli
+    import fshv.cli.app
 
     seen = {}
 
@@ -184,4 +184,4 @@ def test_cli_passes_sampling_seeds(monkeypatch, tmp_path):
     assert seen["sampling_seeds"] == 7
     with pytest.raises(Stop):
         main(["paper", "--out", str(tmp_path)])
-    assert seen["sampling_seeds"] == fshv.cli.SAMPLING_SEEDS > 0
+    assert seen["sampling_seeds"] == fshv.cli.app.SAMPLING_SEEDS > 0

@@ -8,10 +8,10 @@ import re
 import pytest
 
 import fshv
-from fshv import paper
 from fshv.cli import main
-from fshv.comparison import combine, verdict
-from fshv.paper.statistics import TITLE, claim_verdict, overall_verdict
+from fshv.stats import combine, verdict
+from fshv.studies import paper
+from fshv.studies.paper.statistics import TITLE, claim_verdict, overall_verdict
 
 N = 8
 
@@ -144,8 +144,8 @@ def test_cli_study_fair_tiny_budget(tmp_path, capsys, even):
 
 
 def test_even_search_gives_rise_dob_the_baselines_fast_gains():
-    from fshv.study_fair import EVEN_GAINS
-    from fshv.tune import DEFAULT_GAINS
+    from fshv.studies.fair import EVEN_GAINS
+    from fshv.tuning import DEFAULT_GAINS
 
     fast = {"c1_r", "c1_a", "c2_r", "c2_a", "eps"}
     assert EVEN_GAINS["state_feedback"] == DEFAULT_GAINS["state_feedback"]

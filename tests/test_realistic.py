@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 import fshv
-from fshv.scenarios import TYPICAL_TURN_LIMITS
+from fshv.model.presets import TYPICAL_TURN_LIMITS
 
 DATA = pathlib.Path(__file__).resolve().parent / "data"
 DEG = math.pi / 180

@@ -9,9 +9,10 @@ import re
 import pytest
 
 import fshv
-from fshv import cli, paper
-from fshv.paper import realistic
-from fshv.scenarios import SERVO_DISTURBANCE, TYPICAL_TURN_LIMITS, perturbed_plant
+from fshv import cli
+from fshv.model.presets import SERVO_DISTURBANCE, TYPICAL_TURN_LIMITS, perturbed_plant
+from fshv.studies import paper
+from fshv.studies.paper import realistic
 
 COURSE, DURATION, HS, SEED = 60.0, 20.0, 1.5, 3
 

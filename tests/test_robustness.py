@@ -566,7 +566,7 @@ SWALLOWED_SCRIPT = r"""
 import os, signal, sys
 from concurrent.futures import Future
 import fshv
-from fshv import montecarlo
+from fshv.batch import montecarlo
 
 class Swallow:
     # Ctrl-C while a finalizer runs: Python prints "Exception ignored in" and drops it
@@ -649,7 +649,7 @@ def test_ctrl_c_in_any_cli_command_exits_130_with_a_message():
 SWALLOWED_BEFORE_A_CHUNK = r"""
 import os, signal
 import fshv
-from fshv import montecarlo
+from fshv.batch import montecarlo
 
 class Swallow:
     def __del__(self):

@@ -268,7 +268,7 @@ def test_a_plant_dict_names_its_own_fields():
 
 
 def test_the_u_c_panel_draws_every_substep_when_the_fast_log_is_kept():
-    from fshv.plotting import plot_trajectory
+    from fshv._util.plotting import plot_trajectory
 
     for fast_log, n, label in ((True, 2001, "u_c,R rise_dob"), (False, 101, "first substep")):
         tr = fshv.Simulator().run(30.0, 1.0, fast_log=fast_log)

@@ -12,7 +12,7 @@ import pytest
 from scipy import stats
 
 import fshv
-from fshv.comparison import (
+from fshv.stats import (
     DOES_NOT_HOLD,
     HOLDS,
     UNDECIDED,
@@ -21,8 +21,8 @@ from fshv.comparison import (
     compare_results,
     paired,
     verdict,
+    wave_direction_deg,
 )
-from fshv.operability import wave_direction_deg
 
 SEA = fshv.SeaDistribution(hs=(0.5, 2.5), n_components=20)
 UNC = fshv.Uncertainty(vessel=0.2, servo=0.1)
@@ -220,7 +220,7 @@ def test_operability_fraction_table_plot_and_errors(tmp_path):
 
 
 def test_operability_sectors_cover_the_circle_once():
-    from fshv.operability import _edges
+    from fshv.stats.operability import _edges
 
     for heads in ([0.0, 350.0], [0.0, 90.0, 180.0, 270.0], [0.0, 30.0, 60.0], [45.0]):
         e = _edges(np.array(heads), wrap=True)
@@ -284,15 +284,16 @@ def test_comparison_doc_examples_run(i, tmp_path, monkeypatch):
 
 
 def test_the_function_and_its_module_have_different_names():
-    """``fshv.compare`` is the function; its module is ``fshv.comparison`` (no shadowing:
-    ``fshv.comparison.verdict`` is reachable as the docs name it)."""
+    """``fshv.compare`` is the function; its module is ``fshv.stats.comparison`` (no
+    shadowing: ``fshv.stats.verdict`` is reachable as the docs name it)."""
     import inspect
 
-    import fshv.comparison
+    import fshv.stats.comparison
 
-    assert inspect.isfunction(fshv.compare) and inspect.ismodule(fshv.comparison)
-    assert fshv.compare is fshv.comparison.compare and fshv.Comparison is fshv.comparison.Comparison
-    assert fshv.comparison.verdict is verdict
+    assert inspect.isfunction(fshv.compare) and inspect.ismodule(fshv.stats.comparison)
+    assert fshv.compare is fshv.stats.compare is fshv.stats.comparison.compare
+    assert fshv.Comparison is fshv.stats.comparison.Comparison
+    assert fshv.stats.verdict is verdict
 
 
 def test_the_diverged_metric_is_compared_on_every_pair():

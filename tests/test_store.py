@@ -18,7 +18,7 @@ import numpy as np
 import pytest
 
 import fshv
-from fshv import montecarlo, store
+from fshv.batch import montecarlo, store
 
 pa = pytest.importorskip("pyarrow")
 pq = pytest.importorskip("pyarrow.parquet")
@@ -492,7 +492,7 @@ def test_cli_store_resumes_and_reports_what_it_took_from_the_store(tmp_path, cap
 
 
 def test_a_loaded_store_compares_with_a_fresh_batch_of_the_same_draws(reference, tmp_path):
-    from fshv.comparison import compare_results
+    from fshv.stats import compare_results
 
     d = tmp_path / "s"
     reference.save(d)

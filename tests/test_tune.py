@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 import fshv
-from fshv.tune import GAIN_BOUNDS, INFEASIBLE_VALUE, apply_gains, search_space
+from fshv.tuning import GAIN_BOUNDS, INFEASIBLE_VALUE, apply_gains, search_space
 
 pytest.importorskip("optuna")
 
@@ -280,7 +280,7 @@ def test_cli_tune_writes_loadable_gains(capsys, tmp_path):
 
 
 def test_fair_study_tunes_both_alike_and_compares_on_fresh_draws():
-    from fshv.study_fair import fair_study
+    from fshv.studies.fair import fair_study
 
     s = fair_study(
         n_runs=2,
@@ -305,9 +305,9 @@ def test_fair_study_tunes_both_alike_and_compares_on_fresh_draws():
 
 
 def test_paper_claims_over_seeds():
-    from fshv.paper import CLAIMS
-    from fshv.paper.cases import CASES
-    from fshv.study_fair import NOT_MEASURED, paper_claims
+    from fshv.studies.fair import NOT_MEASURED, paper_claims
+    from fshv.studies.paper import CLAIMS
+    from fshv.studies.paper.cases import CASES
 
     out = paper_claims(5, duration=4.0, n_components=10, n_boot=200)
     assert set(out) == {case.key for case in CASES}

@@ -8,7 +8,8 @@ from typing import Any, Dict, Mapping, Optional, Sequence, Union
 import numpy as np
 
 from . import _core
-from .params import (
+from ._util.checks import course_rad
+from .model.params import (
     DEFAULTS,
     FlapLimits,
     Gains,
@@ -16,10 +17,8 @@ from .params import (
     Servo,
     Vessel,
     WaveGeometry,
-    _course_rad,
-    _Params,
 )
-from .sea import Sea
+from .model.sea import Sea
 
 _SIM = DEFAULTS["simulator"]
 METRIC_NAMES = tuple(DEFAULTS["metric_names"])
@@ -149,7 +148,7 @@ class Trajectory:
 
     def plot(self, path: Optional[str] = None, **kwargs: Any):
         """Overview figure (heading, roll, deflections, u_c); saved to ``path`` if given."""
-        from .plotting import plot_trajectory
+        from ._util.plotting import plot_trajectory
 
         return plot_trajectory(self, path=path, **kwargs)
 
@@ -177,9 +176,12 @@ def _coerce(obj: Any, cls: type, name: str, default: bool = False) -> Any:
     )
 
 
+_PARAMETER_TYPES = (Vessel, Servo, WaveGeometry, Gains, FlapLimits, Sensors)
+
+
 def _plain(v: Any) -> Any:
     """A constructor argument as the Rust core takes it (parameter objects as dicts)."""
-    return v.to_dict() if isinstance(v, (_Params, Sensors)) else v
+    return v.to_dict() if isinstance(v, _PARAMETER_TYPES) else v
 
 
 class Simulator:
@@ -192,7 +194,7 @@ class Simulator:
     T_f = T_s/m). ``reference_wn`` (rad/s) and ``reference_zeta`` shape the course
     reference (MODEL.md §7); optional ``reference_r_max`` (rad/s) and ``reference_a_max``
     (rad/s²) limit the turn rate and acceleration it asks for (MODEL.md §16;
-    :data:`fshv.scenarios.TYPICAL_TURN_LIMITS`). Optional ``delta_max``/``u_max`` (per
+    :data:`fshv.model.presets.TYPICAL_TURN_LIMITS`). Optional ``delta_max``/``u_max`` (per
     surface) clamp the commanded deflection (with anti-windup) and the servo command: the
     controllers' own limits; MODEL.md has none. ``plant_limits`` (:class:`~fshv.FlapLimits`)
     are the simulated flaps' physical stops and rate limits (MODEL.md §12), which the
@@ -348,7 +350,7 @@ class Simulator:
         """
         if sea is not None and not isinstance(sea, Sea):
             raise TypeError(f"sea must be a fshv.Sea or None, got {type(sea).__name__}")
-        course = _course_rad(course_deg)  # degrees: the binding sees rad
+        course = course_rad(course_deg)  # degrees: the binding sees rad
         if not isinstance(fast_log, (bool, np.bool_)):
             raise TypeError(f"fast_log must be a bool, got {fast_log!r}")
         if initial is not None and not isinstance(initial, Mapping):

@@ -97,7 +97,7 @@ fn outcome<T>(out: fshv_core::error::Result<T>, pending: Option<PyErr>) -> PyRes
 fn signals(py: Python<'_>) -> PyResult<()> {
     py.check_signals()?;
     let hit = py
-        .import("fshv._interrupt")
+        .import("fshv._util.interrupt")
         .and_then(|m| m.getattr("_hits"))
         .and_then(|h| h.len())
         .is_ok_and(|n| n > 0);

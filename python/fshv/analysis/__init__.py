@@ -17,9 +17,10 @@ what becomes of the RISE sign term) are in ``docs/analysis.md``.
 
 from ._figures import bode_figure, nyquist_figure, step_figure
 from ._linear import linearize
+from ._margins import TITLE as MARGINS_TITLE
 from ._margins import MarginsTable, loop_margins, margins, margins_report
 from ._response import MeasuredResponse, frequency_response, step_comparison
-from ._scales import CONTROLLERS, SEPARATION_WARN, _lyap, time_scales
+from ._scales import CONTROLLERS, SEPARATION_WARN, _lyap, time_scales  # noqa: F401  (_lyap: tests)
 
 __all__ = [
     "time_scales",
@@ -36,5 +37,5 @@ __all__ = [
     "step_figure",
     "SEPARATION_WARN",
     "CONTROLLERS",
-    "_lyap",
+    "MARGINS_TITLE",
 ]

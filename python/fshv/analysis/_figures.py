@@ -73,11 +73,11 @@ def bode_figure(
     ImportError
         Without python-control. TypeError, ValueError: a bad argument, naming it.
     """
-    from ..plotting import _plt
+    from .._util.plotting import pyplot
 
     _control()
     p, w = _path(path), _omega(omega)
-    plt = _plt()
+    plt = pyplot()
     fig, ax = plt.subplots(2, 2, figsize=(11, 7), sharex=True)
     loops = _loops(simulator, w)
     for i, surf in enumerate(SURFACES):
@@ -125,11 +125,11 @@ def nyquist_figure(
     ImportError
         Without python-control. TypeError, ValueError: a bad argument, naming it.
     """
-    from ..plotting import _plt
+    from .._util.plotting import pyplot
 
     _control()
     p, w = _path(path), _omega(omega)
-    plt = _plt()
+    plt = pyplot()
     fig, ax = plt.subplots(1, 2, figsize=(11, 5))
     t = np.linspace(0, 2 * np.pi, 200)
     loops = _loops(simulator, w)
@@ -177,12 +177,12 @@ def step_figure(
     ImportError
         Without python-control. TypeError, ValueError: a bad argument, naming it.
     """
-    from ..plotting import _plt
+    from .._util.plotting import pyplot
     from ._response import step_comparison
 
     p = _path(path)
     cmp = step_comparison(simulator, course_deg, duration)
-    plt = _plt()
+    plt = pyplot()
     fig, ax = plt.subplots(2, 1, figsize=(9, 6), sharex=True)
     t = cmp["t"]
     ax[0].plot(t, np.degrees(cmp["yaw_sim"]), label="simulator")

@@ -267,7 +267,7 @@ def margins_report(omega: Optional[Sequence[float]] = None) -> List[str]:
     ImportError
         Without python-control (``pip install fshv[analysis]``).
     """
-    from ..params import Gains
+    from ..model.params import Gains
     from ..simulator import Simulator
 
     lines = [

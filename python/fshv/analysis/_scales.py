@@ -71,7 +71,7 @@ from typing import Any, Dict, List, Optional
 import numpy as np
 
 from .. import _core
-from ..params import Gains, Servo, Vessel
+from ..model.params import Gains, Servo, Vessel
 
 #: Below this min|fast| / max|slow| ratio the time scales are not well separated.
 SEPARATION_WARN = 10.0

@@ -1,0 +1,24 @@
+"""Monte Carlo batches: many runs over drawn seas and plant uncertainty, in Rust.
+
+- :func:`monte_carlo` draws each run's sea state, phases, plant and noise from
+  ``(seed, run index)`` and runs the batch on a local thread pool, or in chunks on any
+  ``concurrent.futures`` executor (a Dask cluster's);
+- :class:`MonteCarloResult` holds the drawn parameters and metrics as NumPy arrays
+  (``to_pandas()``, plots, :meth:`~MonteCarloResult.replay` of one run);
+- the durable store (``monte_carlo(store=DIR)``): Parquet part files that survive a
+  crash and resume (:func:`stored_runs`, :class:`StoreError`, :class:`StoreMismatchError`).
+"""
+
+from .montecarlo import MAX_BATCH_RUNS, monte_carlo
+from .result import MAIN_METRICS, MonteCarloResult
+from .store import StoreError, StoreMismatchError, stored_runs
+
+__all__ = [
+    "monte_carlo",
+    "MonteCarloResult",
+    "MAIN_METRICS",
+    "MAX_BATCH_RUNS",
+    "stored_runs",
+    "StoreError",
+    "StoreMismatchError",
+]

@@ -1,0 +1,7 @@
+"""``python -m fshv.cli``: the ``fshv`` command."""
+
+import sys
+
+from .app import main
+
+sys.exit(main())

@@ -1,0 +1,204 @@
+"""``fshv study fair``: the fair verdict (:func:`fshv.studies.fair_study`) as a command
+that writes a short markdown result."""
+
+from __future__ import annotations
+
+import argparse
+import shlex
+import time
+from typing import Any, Dict, List, Optional
+
+from ..simulator import METRIC_NAMES
+
+#: The tuning objective when ``koyama_cost`` is not a metric yet: p95 rms heading error,
+#: with :data:`FALLBACK_CONSTRAINTS` (heading error alone rewards flap-slamming gains).
+FALLBACK_OBJECTIVE = "p95:rms_heading_error_deg"
+FALLBACK_CONSTRAINTS: Dict[str, float] = {"p95:max_delta_r_deg": 25.0}
+#: Rows of the result's verdict table, when compared.
+KEY_METRICS = (
+    "koyama_cost",
+    "rms_heading_error_deg",
+    "max_heading_error_deg",
+    "steady_rms_heading_error_deg",
+    "settling_time_s",
+    "rms_roll_deg",
+    "max_roll_deg",
+    "max_delta_r_deg",
+    "max_delta_a_deg",
+    "rms_u_c_r",
+    "rms_u_c_a",
+    "max_u_c_r",
+    "max_u_c_a",
+    "rms_u_c_fast_r",
+    "rms_u_c_fast_a",
+)
+
+
+def default_objective() -> Any:
+    """``(objective, constraints)`` of the study: :func:`fshv.tune`'s default
+    (``p95:koyama_cost``) when that metric exists, else :data:`FALLBACK_OBJECTIVE` with
+    :data:`FALLBACK_CONSTRAINTS`.
+
+    Returns
+    -------
+    tuple
+        The objective (None: tune's default) and the constraints dict.
+    """
+    if "koyama_cost" in METRIC_NAMES:
+        return None, dict(FALLBACK_CONSTRAINTS)
+    return FALLBACK_OBJECTIVE, dict(FALLBACK_CONSTRAINTS)
+
+
+def add_parser(sub: Any) -> None:
+    """Adds ``study`` (with its one study, ``fair``) to the ``fshv`` subparsers.
+
+    Parameters
+    ----------
+    sub : argparse._SubParsersAction
+        The subparsers of :func:`fshv.cli.main`.
+    """
+    s = sub.add_parser("study", help="documented studies: 'fair' (both controllers tuned alike)")
+    ss = s.add_subparsers(dest="study", required=True)
+    f = ss.add_parser(
+        "fair",
+        help="tune both controllers with the same budget, objective and draws, then compare "
+        "the tuned pair on fresh draws (needs fshv[tune])",
+    )
+    f.add_argument("--trials", type=int, default=100, help="trials per controller")
+    f.add_argument("--runs", type=int, default=64, help="runs per trial")
+    f.add_argument("--duration", type=float, default=60.0, help="simulated time per run, s")
+    f.add_argument("--course", type=float, default=60.0, help="course command, deg")
+    f.add_argument("--compare-runs", type=int, default=200, help="fresh draws of the comparison")
+    f.add_argument("--seed", type=int, default=0, help="tuning draws (fresh: seed + 1)")
+    f.add_argument(
+        "--even-search",
+        action="store_true",
+        help="rise_dob also searches the fast gains the baseline searches (c1, c2, eps)",
+    )
+    f.add_argument("--workers", type=int, default=None, help="threads (default: every CPU)")
+    f.add_argument("--out", default="fair.md", help="the markdown result")
+    f.add_argument("--no-progress", action="store_true", help="no progress bars")
+
+
+def fair_markdown(fs: Any, a: argparse.Namespace, objective: Any, constraints: Dict[str, float]):
+    """The study's markdown result.
+
+    Parameters
+    ----------
+    fs : FairStudy
+        What :func:`fshv.studies.fair_study` returned.
+    a : argparse.Namespace
+        The options (quoted as the command that reproduces it).
+    objective, constraints
+        As passed to the tunings.
+
+    Returns
+    -------
+    str
+        The markdown.
+    """
+    from ..studies.paper import fmt
+
+    obj = objective or "p95:koyama_cost"
+    cons = ", ".join(f"{k} ≤ {v:g}" for k, v in constraints.items()) or "none"
+    cmd = (
+        f"fshv study fair --trials {a.trials} --runs {a.runs} --duration {a.duration:g} "
+        f"--course {a.course:g} --compare-runs {a.compare_runs} --seed {a.seed} "
+        + ("--even-search " if a.even_search else "")
+        + f"--out {shlex.quote(a.out)}"
+    )
+    total = sum(fs.timings.values())
+    c = fs.comparison
+    L: List[str] = ["# Fair verdict: both controllers tuned alike", ""]
+    L.append(
+        f"Each controller tuned by `fshv.tune` (CMA-ES, {a.trials} trials × {a.runs} runs of "
+        f"{a.duration:g} s, {a.course:g}° turn, Hs 0.5–2.5 m ITTC from every direction, default "
+        f"plant uncertainty, the same draws for both: seed {a.seed}); objective `{obj}`, "
+        f"constraints {cons}, a diverged run makes a trial infeasible; gains searched: "
+        + "; ".join(f"{k} {', '.join(r.params or {})}" for k, r in fs.tuned.items())
+        + ". The tuned pair is then "
+        f"compared on {len(c.a)} fresh draws (seed {a.seed + 1}); differences are "
+        "tuned rise_dob − tuned state_feedback, bootstrap 95 % CI, lower is better."
+    )
+    L.append("")
+    L.append(
+        f"Command: `{cmd}`. Run time: {total:.0f} s ("
+        + ", ".join(f"{k} {v:.0f} s" for k, v in fs.timings.items())
+        + ")."
+    )
+    L.append("")
+    L.append(
+        "| metric | tuned rise_dob | tuned state_feedback | mean diff | 95 % CI | n | verdict |"
+    )
+    L.append("|---|---|---|---|---|---|---|")
+    for m in [m for m in KEY_METRICS if m in c.paired]:
+        p = c.paired[m]
+        L.append(
+            f"| `{m}` | {fmt(p.mean_a)} | {fmt(p.mean_b)} | {fmt(p.mean_diff)} | "
+            f"[{fmt(p.ci_low)}, {fmt(p.ci_high)}] | {p.n} | {c.verdict(m)} |"
+        )
+    L.append("")
+    L.append(
+        f"Diverged on the fresh draws: rise_dob {c.a.n_diverged}, state_feedback {c.b.n_diverged}."
+    )
+    L.append("")
+    for ctl, r in fs.tuned.items():
+        L.append(f"## {ctl} tuned ({fs.timings.get(ctl, float('nan')):.0f} s)")
+        L.append("")
+        L.append("```")
+        L.append(r.summary())
+        L.append("```")
+        L.append("")
+    L.append("## Every compared metric")
+    L.append("")
+    L.append("```")
+    L.append(c.table())
+    L.append("```")
+    L.append("")
+    return "\n".join(L)
+
+
+def run(a: argparse.Namespace) -> Optional[int]:
+    """Runs ``fshv study …``; None if ``a.cmd`` is not ``study``.
+
+    Parameters
+    ----------
+    a : argparse.Namespace
+        The parsed options.
+
+    Returns
+    -------
+    int or None
+        The exit code, 0.
+
+    Raises
+    ------
+    ValueError
+        Invalid options, or no feasible gains (:func:`fshv.cli.main` prints it, returns 2).
+    """
+    if a.cmd != "study":
+        return None
+    from ..studies.fair import EVEN_GAINS, fair_study
+
+    objective, constraints = default_objective()
+    t0 = time.perf_counter()
+    fs = fair_study(
+        a.runs,
+        a.trials,
+        a.course,
+        a.duration,
+        objective=objective,
+        constraints=constraints,
+        gains=EVEN_GAINS if a.even_search else None,
+        compare_runs=a.compare_runs,
+        seed=a.seed,
+        workers=a.workers,
+        progress=not a.no_progress,
+    )
+    text = fair_markdown(fs, a, objective, constraints)
+    with open(a.out, "w", encoding="utf-8") as fh:
+        fh.write(text)
+    print(f"fshv study fair: {time.perf_counter() - t0:.1f} s")
+    print(fs.comparison.table())
+    print(f"result: {a.out}")
+    return 0
