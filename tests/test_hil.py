@@ -331,6 +331,11 @@ def test_fmu_run_by_fmpy_matches_the_in_process_plant(tmp_path, sea, sensors):
     sim = Simulator(sensors=None if sensors is None else fshv.Sensors.typical())
     tr = sim.run(40.0, 2.0, sea=sea, servo_disturbance=DIST, seed=5, fast_log=True)
     fmu = build_fmu(tmp_path, sim, duration=2.0, sea=sea, servo_disturbance=DIST, seed=5)
+    # FMPy's validator checks the model description against FMI 2.0 (pythonfmu alone
+    # left ModelStructure/InitialUnknowns empty)
+    from fmpy.validation import validate_fmu
+
+    assert validate_fmu(str(fmu)) == []
     inp = np.zeros(
         len(tr.t), dtype=[("time", float), ("delta_cmd_r", float), ("delta_cmd_a", float)]
     )

@@ -9,6 +9,7 @@ must be a whole number of T_s. The configuration is the JSON resource the builde
 
 import json
 import os
+from xml.etree.ElementTree import SubElement
 
 from pythonfmu import Fmi2Causality, Fmi2Slave, Real
 
@@ -35,6 +36,19 @@ class FshvPlant(Fmi2Slave):
         self._plant = None
         self._slow_dt = 0.0
 
+    def to_xml(self, model_options=None):
+        """pythonfmu's model description, with the ``InitialUnknowns`` that FMI 2.0
+        requires (§2.2.8: every output whose ``initial`` is ``calculated``, the outputs'
+        default, in index order). pythonfmu 0.7 writes ``Outputs`` only, which FMPy's
+        validator and stricter importers refuse."""
+        root = super().to_xml({} if model_options is None else model_options)
+        structure = root.find("ModelStructure")
+        outputs = structure.find("Outputs")
+        if outputs is not None and structure.find("InitialUnknowns") is None:
+            initial = SubElement(structure, "InitialUnknowns")
+            for unknown in outputs.findall("Unknown"):
+                SubElement(initial, "Unknown", attrib={"index": unknown.get("index")})
+        return root
 
     def _outputs(self, sensors):
         for name, v in zip(OUTPUTS, sensors[1:]):
