@@ -1,7 +1,8 @@
 """Digests of fshv's outputs on fixed cases, to show that a refactor changes no result.
 
 ``python scripts/bitwise_reference.py --write`` records them in
-``tests/data/bitwise_reference.json``; ``tests/test_bitwise.py`` recomputes them and
+``tests/data/bitwise_reference.json`` (``--write CASE ...``: only those cases, e.g. a new
+one, leaving every other recording as it was); ``tests/test_bitwise.py`` recomputes them and
 compares bit for bit. Each array is hashed over its float64 bytes (SHA-256), so one ulp
 anywhere shows, and the last few values are kept to say by how much.
 """
@@ -11,6 +12,7 @@ from __future__ import annotations
 import argparse
 import hashlib
 import json
+import math
 import pathlib
 
 import numpy as np
@@ -56,6 +58,9 @@ def _trajectory(tr) -> dict:
     if tr.fast is not None:
         for k in ("t", "delta", "delta_rate", "u_c"):
             out["fast." + k] = _digest(getattr(tr.fast, k))
+    if tr.measured is not None:
+        for k in ("roll", "yaw", "roll_rate", "yaw_rate"):
+            out["measured." + k] = _digest(getattr(tr.measured, k))
     out["metrics"] = {k: _digest(np.array([v])) for k, v in sorted(tr.metrics().items())}
     return out
 
@@ -69,11 +74,43 @@ def golden_run():
 
 def wave_runs():
     """(controller, trajectory) of the two 60 s runs of a perturbed plant in waves."""
-    vessel, servo = fshv.scenarios.perturbed_plant()
+    vessel, servo = fshv.model.presets.perturbed_plant()
     sea = fshv.Sea(hs=1.5, n_components=50, seed=3)
     for controller in ("rise_dob", "state_feedback"):
         sim = fshv.Simulator(controller=controller, plant_vessel=vessel, plant_servo=servo)
         yield controller, sim.run(-30.0, 60.0, sea=sea, servo_disturbance=(10.0, -5.0))
+
+
+def realistic_runs():
+    """(name, trajectory) of the realistic plant's parts, each on its own: the typical
+    sensors (MODEL.md §13; noise from the run's seed) on the perturbed plant in a
+    short-crested sea, and flap limits (§12) with the turn limits (§16) in a 150° turn
+    in Hs 3 m, with the fast log (the limits act inside the substeps). The typical
+    limits are never reached there; these (8°/4.8°, 12°/s) hold the flaps at a stop
+    7–14 % and at the rate limit 9–17 % of the substeps, so both projections count."""
+    vessel, servo = fshv.model.presets.perturbed_plant()
+    sea = fshv.Sea(hs=1.5, direction_deg=30.0, n_components=50, seed=1, spreading="cos2")
+    for controller in ("rise_dob", "state_feedback"):
+        sim = fshv.Simulator(
+            controller=controller,
+            plant_vessel=vessel,
+            plant_servo=servo,
+            sensors=fshv.Sensors.typical(),
+        )
+        yield (
+            f"sensors_{controller}",
+            sim.run(60.0, 30.0, sea=sea, servo_disturbance=(10.0, -5.0), seed=7),
+        )
+    limits = fshv.FlapLimits(
+        delta_max=(math.radians(8.0), math.radians(4.8)),
+        rate_max=(math.radians(12.0), math.radians(12.0)),
+    )
+    sim = fshv.Simulator(plant_limits=limits, **fshv.model.presets.TYPICAL_TURN_LIMITS)
+    sea = fshv.Sea(hs=3.0, n_components=50, seed=2)
+    yield (
+        "limits_rise_dob",
+        sim.run(150.0, 30.0, sea=sea, servo_disturbance=(10.0, -5.0), fast_log=True),
+    )
 
 
 def batches():
@@ -100,6 +137,8 @@ def compute() -> dict:
     cases = {"golden_rise_dob": _trajectory(golden_run())}
     for controller, tr in wave_runs():
         cases[f"waves_{controller}"] = _trajectory(tr)
+    for name, tr in realistic_runs():
+        cases[name] = _trajectory(tr)
     for controller, res in batches():
         batch = {"param." + k: _digest(v) for k, v in sorted(res.params.items())}
         batch.update({"metric." + k: _digest(v) for k, v in sorted(res.metrics.items())})
@@ -128,12 +167,22 @@ def differences(ref: dict, now: dict, where: str = "") -> list:
 
 def main() -> None:
     p = argparse.ArgumentParser(description=__doc__)
-    p.add_argument("--write", action="store_true", help="record the digests")
+    p.add_argument(
+        "--write",
+        nargs="*",
+        metavar="CASE",
+        help="record the digests (of the cases named, or of every case)",
+    )
     args = p.parse_args()
     now = compute()
-    if args.write:
-        REFERENCE.write_text(json.dumps(now, indent=1, sort_keys=True) + "\n")
-        print(f"wrote {REFERENCE}")
+    if args.write is not None:
+        unknown = sorted(set(args.write) - set(now))
+        if unknown:
+            raise SystemExit(f"unknown case(s) {unknown}: one of {sorted(now)}")
+        ref = json.loads(REFERENCE.read_text()) if args.write else {}
+        ref.update({k: v for k, v in now.items() if not args.write or k in args.write})
+        REFERENCE.write_text(json.dumps(ref, indent=1, sort_keys=True) + "\n")
+        print(f"wrote {REFERENCE}: {', '.join(args.write) or 'every case'}")
         return
     diff = differences(json.loads(REFERENCE.read_text()), now)
     print("\n".join(diff) if diff else "bitwise identical")
