@@ -6,6 +6,7 @@
 # the test build never replaces an fshv installed elsewhere.
 #   bash scripts/test.sh            everything
 #   bash scripts/test.sh -k sea     extra arguments go to pytest
+#   FSHV_SKIP_DOCS=1 bash scripts/test.sh    without the documentation site (scripts/docs.sh)
 set -euo pipefail
 cd "$(dirname "$0")/.."
 export PIP_DISABLE_PIP_VERSION_CHECK=1 PIP_ROOT_USER_ACTION=ignore
@@ -13,16 +14,18 @@ export PIP_DISABLE_PIP_VERSION_CHECK=1 PIP_ROOT_USER_ACTION=ignore
 py=.venv/bin/python
 step() { printf '\n== %s\n' "$*"; }
 
-step "install (maturin, the package with its test and lint extras)"
+extras=test,lint
+[ "${FSHV_SKIP_DOCS:-0}" = 1 ] || extras=$extras,docs
+step "install (maturin, the package with its $extras extras)"
 $py -m pip install --quiet "maturin>=1.7,<2"
-$py -m pip install --quiet -e ".[test,lint]"
+$py -m pip install --quiet -e ".[$extras]"
 rustup component list --installed 2>/dev/null | grep -q '^rustfmt' || rustup component add rustfmt
 rustup component list --installed 2>/dev/null | grep -q '^clippy' || rustup component add clippy
 
 step "format and lint: rustfmt, ruff"
 cargo fmt --all --check
-$py -m ruff format --check python tests benches scripts
-$py -m ruff check python tests benches scripts
+$py -m ruff format --check python tests benches scripts examples/python docs
+$py -m ruff check python tests benches scripts examples/python docs
 
 step "layers: lint-imports (the contracts in pyproject.toml)"
 .venv/bin/lint-imports --no-cache
@@ -45,6 +48,12 @@ cargo check --quiet -p fshv-core --benches --examples # benches and examples sti
 
 step "stubs: fshv/_core.pyi against the compiled module"
 $py -m mypy.stubtest fshv._core
+
+if [ "${FSHV_SKIP_DOCS:-0}" != 1 ]; then
+    # the site, its gallery run and its API pages; tests/test_docs.py checks the result
+    step "docs: bash scripts/docs.sh (FSHV_SKIP_DOCS=1 skips it and tests/test_docs.py)"
+    FSHV_DOCS_INSTALLED=1 bash scripts/docs.sh
+fi
 
 step "Python tests and doctests"
 $py -m pytest -q --doctest-modules python/fshv tests "$@"

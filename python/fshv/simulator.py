@@ -21,6 +21,7 @@ from .model.params import (
 from .model.sea import Sea
 
 _SIM = DEFAULTS["simulator"]
+#: The names of :meth:`Trajectory.metrics` (and of a batch's metrics), from the Rust core.
 METRIC_NAMES = tuple(DEFAULTS["metric_names"])
 
 #: The slow log's columns, from the one Rust list (``_core.LOG_COLUMNS``: name, width).
@@ -327,7 +328,7 @@ class Simulator:
         initial : dict, optional
             Initial ``roll``, ``yaw`` (rad), ``roll_rate``, ``yaw_rate`` (rad/s).
         fast_log : bool, optional
-            Also log every fast substep (:attr:`Trajectory.fast`).
+            Also log every fast substep (``Trajectory.fast``).
         decimate : int, optional
             Keep every ``decimate``-th slow sample.
         seed : int, optional

@@ -32,7 +32,7 @@ COLUMNS = (
 
 
 class MarginsTable:
-    """Rows of margins (dicts with :data:`COLUMNS`); ``str()`` is a text table."""
+    """Rows of margins (dicts with the ``COLUMNS`` keys); ``str()`` is a text table."""
 
     def __init__(self, rows: List[Dict[str, Any]]) -> None:
         self.rows = rows

@@ -121,7 +121,7 @@ class MonteCarloResult:
     def load(cls, path: Union[str, "os.PathLike[str]"]) -> "MonteCarloResult":
         """The runs of a store (written by ``monte_carlo(..., store=path)`` or :meth:`save`),
         complete or not: the arrays hold the runs present in run-index order,
-        :attr:`run_index` their indices, :attr:`missing` the count of runs not stored yet.
+        ``run_index`` their indices, ``missing`` the count of runs not stored yet.
 
         Parameters
         ----------

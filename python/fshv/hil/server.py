@@ -28,7 +28,9 @@ from .._util.checks import course_rad
 from ..model.sea import Sea
 from ..simulator import Simulator
 
+#: The first four bytes of every frame.
 MAGIC = b"FSHV"
+#: The wire format's version (docs/hil.md).
 VERSION = 1
 #: Frame kinds (byte 5 of the header).
 HELLO, SENSORS, END, DELTA_CMD, U_C = 1, 2, 3, 4, 5

@@ -18,6 +18,8 @@ import numpy as np
 from .. import _core
 from .._util.checks import is_real, real
 
+#: Every default of the Rust core, by group (``simulator``, ``gains``, ``vessel``, ``servo``,
+#: the typical presets...): the single source Python reads its defaults from.
 DEFAULTS: Dict[str, Any] = _core.defaults()
 _V = DEFAULTS["vessel"]
 _S = DEFAULTS["servo"]

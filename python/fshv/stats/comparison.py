@@ -131,7 +131,7 @@ class Comparison:
         return pd.DataFrame(self.rows()).set_index("metric")
 
     def table(self) -> str:
-        """A text table: the :data:`TABLE_COLUMNS`, pairs used, diverged runs, verdict."""
+        """A text table: the ``TABLE_COLUMNS``, pairs used, diverged runs, verdict."""
         w = max([len(m) for m in self.paired] + [6]) + 2
         head = f"{'metric':<{w}}" + "".join(f"{c:>14}" for c in TABLE_COLUMNS)
         lines = [

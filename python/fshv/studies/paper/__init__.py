@@ -1,10 +1,10 @@
 """The paper's §4 study, reproduced: ``fshv paper --out DIR`` or :func:`reproduce`.
 
-:mod:`.cases` (what is run: course × plant × controller, and the claims),
-:mod:`.measures` (what is measured on a run and how a claim is judged), :mod:`.claims`
-(the claims judged over many sea seeds), :mod:`.result` (:class:`Study`), :mod:`.study`
-(:func:`reproduce`: the runs, the analysis), :mod:`.figures` (the PNGs) and
-:mod:`.report` (``report.md`` and ``results.json``).
+``cases`` (what is run: course × plant × controller, and the claims),
+``measures`` (what is measured on a run and how a claim is judged), ``claims``
+(the claims judged over many sea seeds), ``result`` (:class:`Study`), ``study``
+(:func:`reproduce`: the runs, the analysis), ``figures`` (the PNGs) and
+``report`` (``report.md`` and ``results.json``).
 """
 
 from ._format import fmt

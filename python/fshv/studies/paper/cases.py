@@ -13,8 +13,11 @@ from ...model.presets import (
 )
 from ...simulator import Simulator
 
+#: The course commands of §4, deg.
 COURSES: Tuple[float, float] = (-30.0, 60.0)
+#: The plants: the nominal one and :func:`~fshv.model.presets.perturbed_plant`.
 PLANTS: Tuple[str, str] = ("nominal", "perturbed")
+#: The proposed controller and the standard one.
 CONTROLLERS: Tuple[str, str] = ("rise_dob", "state_feedback")
 LABELS = {"rise_dob": "proposed (RISE + DOB)", "state_feedback": "standard SP (state feedback)"}
 SHORT = {"rise_dob": "proposed", "state_feedback": "standard"}
@@ -22,6 +25,7 @@ STYLE = {
     "rise_dob": dict(color="C0", ls="-", lw=1.1),
     "state_feedback": dict(color="C3", ls="--", lw=1.1),
 }
+#: The two flap surfaces, in the column order of every (n, 2) array.
 SURFACES = ("rudder", "aileron")
 #: Fast time-scale window of Figs. 7–10, s.
 FAST_WINDOW_S = 0.5
@@ -71,6 +75,7 @@ class Case:
         return (0.0, 0.0) if self.plant == "nominal" else SERVO_DISTURBANCE
 
 
+#: Every course × plant of the study.
 CASES: Tuple[Case, ...] = tuple(Case(c, p) for c in COURSES for p in PLANTS)
 
 
@@ -84,6 +89,7 @@ class Claim:
     metrics: Tuple[str, ...]
 
 
+#: The paper's §4 claims and how each is judged.
 CLAIMS: Tuple[Claim, ...] = (
     Claim(
         "convergence",

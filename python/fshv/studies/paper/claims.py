@@ -14,6 +14,7 @@ from ...simulator import METRIC_NAMES
 from ...stats.comparison import Comparison, compare
 from .cases import CASES, CLAIMS
 
+#: The verdict of a claim whose metric a Monte Carlo batch does not compute.
 NOT_MEASURED = "not measured"
 
 

@@ -14,7 +14,7 @@ from .cases import TURN_BAND_DEG, Claim
 
 
 def turn_end_time(traj: Trajectory) -> float:
-    """First time the reference heading ψ_d is within :data:`TURN_BAND_DEG` of the command.
+    """First time the reference heading ψ_d is within ``TURN_BAND_DEG`` (1°) of the command.
 
     Parameters
     ----------

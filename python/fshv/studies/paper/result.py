@@ -33,11 +33,11 @@ class Study:
     servo_lag_s: Dict[str, Dict[str, float]] = field(default_factory=dict)
     figures: List[str] = field(default_factory=list)
     timings: Dict[str, float] = field(default_factory=dict)
-    #: Beyond the paper: :func:`~fshv.studies.paper.realistic.run_realistic`'s metrics and verdicts.
+    #: Beyond the paper: ``run_realistic``'s metrics and verdicts.
     realistic: Dict[str, Any] = field(default_factory=dict)
-    #: :func:`~fshv.studies.paper.statistics.claims_over_seeds` (None when ``seeds=0``).
+    #: ``claims_over_seeds`` (None when ``seeds=0``).
     statistics: Optional[Dict[str, Any]] = None
-    #: :func:`~fshv.studies.paper.sampling.sampling_over_seeds` (None when ``sampling_seeds=0``).
+    #: ``sampling_over_seeds`` (None when ``sampling_seeds=0``).
     sampling: Optional[Dict[str, Any]] = None
 
     @property

@@ -104,10 +104,10 @@ def reproduce(
         Where the progress goes (default ``sys.stderr``).
     seeds : int, optional
         Sea seeds per case of the report's statistical verdicts
-        (:mod:`fshv.studies.paper.statistics`); 0 (default, fast) leaves that section out.
+        (``fshv.studies.paper.statistics``); 0 (default, fast) leaves that section out.
     sampling_seeds : int, optional
         Sea seeds per case of the control-amplitude verdicts for both command holds and
-        T_s = 10, 5, 2, 1 ms (:mod:`fshv.studies.paper.sampling`); 0 (default) leaves them out.
+        T_s = 10, 5, 2, 1 ms (``fshv.studies.paper.sampling``); 0 (default) leaves them out.
 
     Returns
     -------
