@@ -21,9 +21,9 @@
 use criterion::{criterion_group, criterion_main, Criterion};
 use fshv_core::batch::{run_range, BatchSpec, SeaDistribution, Uncertainty};
 use fshv_core::model::VesselModel;
+use fshv_core::sea::spreading::Spreading;
 use fshv_core::sea::{Components, Spectrum, WaveField};
 use fshv_core::sim::{Engine, RunOptions, SimConfig, Simulator};
-use fshv_core::spreading::Spreading;
 use fshv_core::{control::TurnLimits, sensors::SensorSpec, FlapLimits};
 use std::hint::black_box;
 

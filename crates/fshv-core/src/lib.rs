@@ -14,8 +14,8 @@
 //!   generic over `f32` and `f64`;
 //! - [`flap_limits`]: the plant servo's deflection stops and rate limits and their
 //!   per-run counts (MODEL.md §12), `no_std`;
-//! - [`sea`] (std): spectra, equal-energy components and the wave moments (MODEL.md §8);
-//! - [`spreading`] (std): directional spreading of short-crested seas (MODEL.md §14);
+//! - [`sea`] (std): spectra, equal-energy components and the wave moments (MODEL.md §8),
+//!   with [`sea::spreading`], the directions of short-crested seas (MODEL.md §14);
 //! - [`sensors`] (std): bias, noise, quantisation and delay of the measurements (MODEL.md §13);
 //! - [`sim`] (std): the multi-rate scheme of MODEL.md §9 and its logging;
 //! - [`hil`]: the plant in the loop with real firmware over UDP (docs/hil.md): its
@@ -48,9 +48,13 @@ pub mod sea;
 pub mod sensors;
 #[cfg(feature = "std")]
 pub mod sim;
-#[cfg(feature = "std")]
-pub mod spreading;
 
 pub use error::Error;
 pub use flap_limits::FlapLimits;
 pub use real::Real;
+
+// The pre-0.2 paths, kept so that downstream code written against them still compiles;
+// hidden so that the docs show each item once, where its layer puts it.
+#[doc(hidden)]
+#[cfg(feature = "std")]
+pub use sea::spreading;

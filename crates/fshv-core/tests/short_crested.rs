@@ -5,8 +5,8 @@
 #![cfg(feature = "std")]
 use core::f64::consts::PI;
 use fshv_core::model::{Vessel, VesselModel, GRAVITY};
+use fshv_core::sea::spreading::{circular_spread, mean_direction, Spreading};
 use fshv_core::sea::{Components, Spectrum, WaveField, WaveGeometry};
-use fshv_core::spreading::{circular_spread, mean_direction, Spreading};
 
 const JONSWAP: Spectrum = Spectrum::Jonswap {
     tp: 8.0,

@@ -1,8 +1,8 @@
-//! MODEL.md §14's directional spreading (`fshv_core::spreading`): the CDFs against closed
+//! MODEL.md §14's directional spreading (`fshv_core::sea::spreading`): the CDFs against closed
 //! forms and quadrature, the medians to 1e-12, σ_c of 500 medians, the permutation.
 #![cfg(feature = "std")]
 use core::f64::consts::PI;
-use fshv_core::spreading::{circular_spread, directions, mean_direction, Spreading, MAX_S};
+use fshv_core::sea::spreading::{circular_spread, directions, mean_direction, Spreading, MAX_S};
 use fshv_core::Error;
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;

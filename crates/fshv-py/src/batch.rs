@@ -12,8 +12,8 @@ use fshv_core::batch::{
 };
 use fshv_core::metrics::METRIC_NAMES;
 use fshv_core::model::Vessel;
+use fshv_core::sea::spreading::Spreading;
 use fshv_core::sim::SimConfig;
-use fshv_core::spreading::Spreading;
 use numpy::PyArray1;
 use pyo3::exceptions::{PyTypeError, PyValueError};
 use pyo3::prelude::*;

@@ -2,8 +2,8 @@
 use crate::convert::*;
 use crate::error::*;
 use fshv_core::batch::SeaSpectrum;
+use fshv_core::sea::spreading::Spreading;
 use fshv_core::sea::{Components, Spectrum};
-use fshv_core::spreading::Spreading;
 use numpy::PyArray1;
 use pyo3::exceptions::{PyTypeError, PyValueError};
 use pyo3::prelude::*;

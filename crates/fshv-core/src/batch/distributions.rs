@@ -4,8 +4,8 @@
 use super::SERVO_FIELDS;
 use crate::error::{check, Error, Result};
 use crate::model::Vessel;
+use crate::sea::spreading::{Spreading, MAX_S};
 use crate::sea::{ittc_peak_period, Components, Spectrum};
-use crate::spreading::{Spreading, MAX_S};
 use rand::RngExt;
 use rand_chacha::ChaCha8Rng;
 
@@ -245,7 +245,7 @@ pub enum SeaSpreading {
     Fixed(Spreading),
     /// `cos2s` with s = lo + (hi − lo) u per run (one draw, even when lo = hi).
     Cos2sRange {
-        /// Range (lo, hi) of the exponent s, 0 < lo ≤ hi ≤ [`MAX_S`](crate::spreading::MAX_S).
+        /// Range (lo, hi) of the exponent s, 0 < lo ≤ hi ≤ [`MAX_S`](crate::sea::spreading::MAX_S).
         s: (f64, f64),
     },
 }

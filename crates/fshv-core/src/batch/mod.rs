@@ -38,9 +38,9 @@ pub use distributions::{
 use crate::error::{check, Error, Result};
 use crate::metrics::Metrics;
 use crate::model::{Servo, Vessel, AILERON, RUDDER};
+use crate::sea::spreading::Spreading;
 use crate::sea::{Components, Spectrum};
 use crate::sim::{Log, RunOptions, ServoDisturbance, SimConfig, Simulator};
-use crate::spreading::Spreading;
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use rayon::prelude::*;

@@ -2,9 +2,9 @@
 //! against the plain run of its draws, divergence, refusals.
 use super::*;
 use crate::model::Vessel;
+use crate::sea::spreading::Spreading;
 use crate::sea::Spectrum;
 use crate::sim::RunOptions;
-use crate::spreading::Spreading;
 
 fn spec() -> BatchSpec {
     let mut u = Uncertainty {

@@ -1,10 +1,10 @@
 //! Wave components by equal-energy division (paper §4, "equivalent energy division";
 //! MODEL.md §8): the closed-form ITTC medians, JONSWAP's numerical ones, random phases.
 use super::spectrum::{cumulative, grid, ittc_ab};
+use super::spreading::Spreading;
 use super::{Spectrum, MAX_AMPLITUDE, MAX_COMPONENTS, MAX_OMEGA};
 use crate::error::{check, Error, Result};
 use crate::model::GRAVITY;
-use crate::spreading::Spreading;
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
@@ -106,7 +106,7 @@ impl Components {
     /// [`equal_energy`](Self::equal_energy) with the directions of `spreading` around
     /// the mean `direction` (MODEL.md §14): the N direction medians, assigned to the N
     /// frequency components by a permutation drawn from the seed's stream right after
-    /// the phases ([`spreading::directions`](crate::spreading::directions)), so the
+    /// the phases ([`spreading::directions`](super::spreading::directions)), so the
     /// frequencies, amplitudes and phases are those of the long-crested sea of the same
     /// seed. `None` is long-crested. Errors on the spreading read `spreading.s`.
     pub fn equal_energy_spread(
@@ -164,7 +164,7 @@ impl Components {
         // after the phases, from the same stream (§14): a long-crested sea keeps them
         let direction = match &spreading {
             None => vec![direction; n],
-            Some(sp) => crate::spreading::directions(sp, direction, n, &mut rng)?,
+            Some(sp) => super::spreading::directions(sp, direction, n, &mut rng)?,
         };
         Ok(Self {
             omega,

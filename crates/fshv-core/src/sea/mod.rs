@@ -20,9 +20,12 @@
 //! α_A = Σ a_j ω_j e^{−k_j d_f} cos θ_j sin(k_j y_f s_j) / u0
 //! τ_w = B · [κ_R α_R, κ_A α_A]
 //! ```
+//!
+//! The directions μ_j of a short-crested sea come from [`spreading`] (MODEL.md §14).
 mod components;
 mod field;
 mod spectrum;
+pub mod spreading;
 mod trig;
 
 pub use components::{hs_from_amplitudes, Components};

@@ -202,7 +202,7 @@ impl Spreading {
         check(
             "n_components",
             n as f64,
-            (1..=crate::sea::MAX_COMPONENTS).contains(&n),
+            (1..=super::MAX_COMPONENTS).contains(&n),
             "between 1 and 100000",
         )?;
         let half = Half::new(self);
