@@ -20,11 +20,12 @@
 //!   limits, §13 typical or slow-only sensors, §16 turn limits): their cost per slow tick.
 use criterion::{criterion_group, criterion_main, Criterion};
 use fshv_core::batch::{run_range, BatchSpec, SeaDistribution, Uncertainty};
+use fshv_core::control::TurnLimits;
 use fshv_core::model::VesselModel;
+use fshv_core::plant::{flap_limits::FlapLimits, sensors::SensorSpec};
 use fshv_core::sea::spreading::Spreading;
 use fshv_core::sea::{Components, Spectrum, WaveField};
 use fshv_core::sim::{Engine, RunOptions, SimConfig, Simulator};
-use fshv_core::{control::TurnLimits, sensors::SensorSpec, FlapLimits};
 use std::hint::black_box;
 
 fn sea() -> Components {

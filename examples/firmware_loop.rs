@@ -27,9 +27,10 @@ use fshv_core::control::{
     cast2, Dob, FastParams, Gains, ReferenceModel, Rise, RiseParams, TurnLimits, VesselMeasurement,
 };
 use fshv_core::model::{Servo, Vessel};
+use fshv_core::plant::flap_limits::FlapLimits;
 use fshv_core::sea::{Components, Spectrum};
 use fshv_core::sim::{Plant, RunOptions, ServoDisturbance, SimConfig, Simulator};
-use fshv_core::{Error, FlapLimits};
+use fshv_core::Error;
 use nalgebra::Vector2;
 
 const SLOW_HZ: u32 = 100;

@@ -12,11 +12,12 @@
 //! - [`control`]: the discrete-time controllers (RISE slow loop (37)–(44), DOB fast loop
 //!   (22)–(25), the state-feedback baseline, the reference model). `no_std`, no heap,
 //!   generic over `f32` and `f64`;
-//! - [`flap_limits`]: the plant servo's deflection stops and rate limits and their
-//!   per-run counts (MODEL.md §12), `no_std`;
 //! - [`sea`] (std): spectra, equal-energy components and the wave moments (MODEL.md §8),
 //!   with [`sea::spreading`], the directions of short-crested seas (MODEL.md §14);
-//! - [`sensors`] (std): bias, noise, quantisation and delay of the measurements (MODEL.md §13);
+//! - [`plant`]: the plant's parts beyond the model: [`plant::flap_limits`], the servo's
+//!   deflection stops and rate limits and their per-run counts (MODEL.md §12), `no_std`;
+//!   [`plant::sensors`] (std), bias, noise, quantisation and delay of the measurements
+//!   (MODEL.md §13);
 //! - [`sim`] (std): the multi-rate scheme of MODEL.md §9 and its logging;
 //! - [`hil`]: the plant in the loop with real firmware over UDP (docs/hil.md): its
 //!   frame codec [`hil::frame`] is `no_std` and heap-free, the server and client std;
@@ -24,7 +25,7 @@
 //!   each run's draws keyed by (seed, run index), in parallel on a local rayon pool;
 //!
 //! Without the default `std` feature the crate is `#![no_std]`: only [`model`],
-//! [`control`], [`flap_limits`] and [`hil::frame`] remain, which is what firmware embeds.
+//! [`control`], [`plant::flap_limits`] and [`hil::frame`] remain, which is what firmware embeds.
 #![cfg_attr(not(any(test, feature = "std")), no_std)]
 // One audited exception: the AVX2 dispatch of the wave sums (`sea::WaveField::incidence`).
 #![deny(unsafe_code)]
@@ -33,9 +34,9 @@
 pub mod control;
 pub mod error;
 pub mod fields;
-pub mod flap_limits;
 pub mod hil;
 pub mod model;
+pub mod plant;
 pub mod real;
 
 #[cfg(feature = "std")]
@@ -45,16 +46,20 @@ pub mod metrics;
 #[cfg(feature = "std")]
 pub mod sea;
 #[cfg(feature = "std")]
-pub mod sensors;
-#[cfg(feature = "std")]
 pub mod sim;
 
 pub use error::Error;
-pub use flap_limits::FlapLimits;
 pub use real::Real;
 
 // The pre-0.2 paths, kept so that downstream code written against them still compiles;
 // hidden so that the docs show each item once, where its layer puts it.
+#[doc(hidden)]
+pub use plant::flap_limits;
+#[doc(hidden)]
+pub use plant::flap_limits::FlapLimits;
+#[doc(hidden)]
+#[cfg(feature = "std")]
+pub use plant::sensors;
 #[doc(hidden)]
 #[cfg(feature = "std")]
 pub use sea::spreading;

@@ -23,7 +23,7 @@
 //!   *every* fast substep: the control energy of the paper's claim 4b, which `rms_u_c_r`
 //!   from each tick's first u_c overstates under a zero-order hold, MODEL.md §15).
 
-use crate::flap_limits::{LimitMetrics, LIMIT_METRIC_NAMES};
+use crate::plant::flap_limits::{LimitMetrics, LIMIT_METRIC_NAMES};
 
 /// Start of the steady-state window as a fraction of the run: samples with
 /// t ≥ `STEADY_WINDOW` · duration (the last quarter).

@@ -1,6 +1,6 @@
 //! MODEL.md §12's plant flap limits: the inelastic stop, the rate clamp, the counts, the
-//! identity without limits and non-finite states kept non-finite (`fshv_core::flap_limits`).
-use fshv_core::flap_limits::{FlapLimits, LimitCounters, LimitMetrics, Projection};
+//! identity without limits and non-finite states kept non-finite (`fshv_core::plant::flap_limits`).
+use fshv_core::plant::flap_limits::{FlapLimits, LimitCounters, LimitMetrics, Projection};
 use fshv_core::Error;
 use nalgebra::Vector2;
 

@@ -4,10 +4,11 @@
 #![cfg(feature = "std")]
 use fshv_core::batch::{BatchSpec, SeaDistribution, Uncertainty};
 use fshv_core::control::TurnLimits;
+use fshv_core::plant::flap_limits::FlapLimits;
+use fshv_core::plant::sensors::SensorSpec;
 use fshv_core::sea::{Components, Spectrum};
-use fshv_core::sensors::SensorSpec;
 use fshv_core::sim::{Log, RunOptions, ServoDisturbance, SimConfig, Simulator};
-use fshv_core::{Error, FlapLimits};
+use fshv_core::Error;
 
 fn sea3() -> Components {
     Components::equal_energy(Spectrum::Ittc, 3.0, 50, 30f64.to_radians(), 3, true).unwrap()

@@ -1,7 +1,7 @@
-//! MODEL.md §13's sensor model (`fshv_core::sensors`): statistics of the noise, the
+//! MODEL.md §13's sensor model (`fshv_core::plant::sensors`): statistics of the noise, the
 //! quantisation grid, delays as exact shifts, the noise streams and their independence.
 #![cfg(feature = "std")]
-use fshv_core::sensors::{
+use fshv_core::plant::sensors::{
     SensorSpec, Sensors, CHANNELS, FAST_STREAM, MAX_DELAY, N_SLOW, SLOW_STREAM,
 };
 use fshv_core::Error;

@@ -62,9 +62,9 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(realistic::check_sensors, m)?)?;
     m.add(
         "SENSOR_CHANNELS",
-        PyTuple::new(m.py(), fshv_core::sensors::CHANNELS)?,
+        PyTuple::new(m.py(), fshv_core::plant::sensors::CHANNELS)?,
     )?;
-    m.add("N_SLOW_SENSORS", fshv_core::sensors::N_SLOW)?;
+    m.add("N_SLOW_SENSORS", fshv_core::plant::sensors::N_SLOW)?;
     m.add_class::<sim::PySimulator>()?;
     m.add_class::<hil::PyPlantServer>()?;
     m.add_class::<hil::PyStepper>()?;

@@ -147,11 +147,11 @@ pub(crate) fn defaults(py: Python<'_>) -> PyResult<Bound<'_, PyDict>> {
     use crate::realistic::{flap_limits_dict, sensors_dict};
     d.set_item(
         "flap_limits_typical",
-        flap_limits_dict(py, &fshv_core::FlapLimits::TYPICAL)?,
+        flap_limits_dict(py, &fshv_core::plant::flap_limits::FlapLimits::TYPICAL)?,
     )?;
     d.set_item(
         "sensors_typical",
-        sensors_dict(py, &fshv_core::sensors::SensorSpec::TYPICAL)?,
+        sensors_dict(py, &fshv_core::plant::sensors::SensorSpec::TYPICAL)?,
     )?;
     let turn = fshv_core::control::TurnLimits::TYPICAL;
     let t = PyDict::new(py);

@@ -2,8 +2,8 @@
 //! §12) and the sensor model (§13), with their checks and typical presets.
 use crate::convert::*;
 use crate::error::*;
-use fshv_core::flap_limits::FlapLimits;
-use fshv_core::sensors::{SensorSpec, CHANNELS};
+use fshv_core::plant::flap_limits::FlapLimits;
+use fshv_core::plant::sensors::{SensorSpec, CHANNELS};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyTuple};
 

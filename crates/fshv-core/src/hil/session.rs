@@ -7,8 +7,8 @@ use super::server::Rate;
 use crate::control::CommandHold;
 use crate::control::StepFast;
 use crate::error::{check, Result};
+use crate::plant::sensors::Sensors as SensorModel;
 use crate::sea::{Components, WaveField};
-use crate::sensors::Sensors as SensorModel;
 use crate::sim::{measure_fast, ticks, Fast, Plant, RunOptions, Simulator};
 use nalgebra::Vector2;
 

@@ -3,10 +3,10 @@
 //! run's time and memory.
 use crate::control::{Gains, HoldKind};
 use crate::error::{check, Result};
-use crate::flap_limits::FlapLimits;
 use crate::model::{Servo, Vessel};
+use crate::plant::flap_limits::FlapLimits;
+use crate::plant::sensors::SensorSpec;
 use crate::sea::WaveGeometry;
-use crate::sensors::SensorSpec;
 use core::str::FromStr;
 use nalgebra::Vector2;
 

@@ -9,10 +9,10 @@ use crate::control::{
     RiseParams, ServoFeedback, SlowOutput, StateFeedback, StepFast, TurnLimits, VesselMeasurement,
 };
 use crate::error::Result;
-use crate::flap_limits::LimitMetrics;
+use crate::plant::flap_limits::LimitMetrics;
+use crate::plant::sensors::Sensors;
 use crate::real::{c, Real};
 use crate::sea::WaveField;
-use crate::sensors::Sensors;
 use nalgebra::Vector2;
 
 pub(crate) enum Slow<T: Real> {

@@ -4,8 +4,8 @@
 use super::{RunOptions, ServoDisturbance, Simulator};
 use crate::control::VesselMeasurement;
 use crate::error::{check, Result};
-use crate::flap_limits::{FlapLimits, LimitCounters, LimitMetrics};
 use crate::model::{Servo, VesselModel};
+use crate::plant::flap_limits::{FlapLimits, LimitCounters, LimitMetrics};
 use crate::sea::{PartialMoment, WaveField};
 use nalgebra::{SVector, Vector2};
 
