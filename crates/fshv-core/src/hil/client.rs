@@ -4,7 +4,7 @@
 //! substep, reference step after the tick), so that a lock-stepped session over loopback
 //! equals `Simulator::run` bit for bit.
 use super::frame::{Body, Frame, Sensors, MAX_FRAME_LEN};
-use super::server::Rate;
+use super::options::Rate;
 use crate::control::{CommandHold, ReferenceModel, StepFast, VesselMeasurement};
 use crate::error::Result;
 use crate::sim::{Fast, Simulator, Slow};

@@ -10,10 +10,18 @@
 //! - [`client`] (std): a firmware-side socket and [`Firmware`](client::Firmware), the
 //!   configured controllers answering sensor frames exactly as `sim::Engine` runs them,
 //!   so a lock-stepped session equals `Simulator::run` bit for bit.
+//!
+//! Inside, each module uses only those before it (`tests/layers.rs` checks): `frame`;
+//! `options` (the session's [`Rate`](server::Rate), [`Pace`](server::Pace) and
+//! [`ServerOptions`](server::ServerOptions)); `stats` (what a session reports); `session`
+//! (the plant loop, replay and the stepper); `server`; `client`. The server re-exports
+//! what the private ones define.
 pub mod frame;
 
 #[cfg(feature = "std")]
 pub mod client;
+#[cfg(feature = "std")]
+mod options;
 #[cfg(feature = "std")]
 pub mod server;
 #[cfg(feature = "std")]

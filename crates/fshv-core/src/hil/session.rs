@@ -3,7 +3,7 @@
 //! threaded [`Stepper`] of the FMU. Re-exported from [`server`](super::server).
 
 use super::frame::Sensors;
-use super::server::Rate;
+use super::options::Rate;
 use crate::control::CommandHold;
 use crate::control::StepFast;
 use crate::error::{check, Result};
@@ -206,7 +206,7 @@ impl<'a> PlantLoop<'a> {
 
 /// Runs the recorded `commands` through a fresh in-process plant: the sensor frames it
 /// gives (one more than commands: the last is the end state). A lock-stepped session's
-/// [`Record::sensors`] equals this bit for bit.
+/// [`Record::sensors`](super::server::Record::sensors) equals this bit for bit.
 pub fn replay(
     sim: &Simulator,
     sea: &Components,
@@ -226,22 +226,6 @@ pub fn replay(
         out.push(lp.sensors().to_array());
     }
     Ok(out)
-}
-
-/// Every sensor frame a session sent and every command it applied.
-#[derive(Debug, Clone, Default, PartialEq)]
-pub struct Record {
-    /// Sensor frames in [`Sensors::to_array`] order, steps 0..=n (the last the end's):
-    /// what went on the wire, the measured values when the plant has a sensor model.
-    pub sensors: Vec<[f64; 9]>,
-    /// The command applied at each step 0..n (the held one where none came).
-    pub commands: Vec<[f64; 2]>,
-    /// Whether step n's command was held (none came in time).
-    pub held: Vec<bool>,
-    /// With a sensor model: the true states at each frame, as [`PlantLoop::truth`]
-    /// (where the plant went, which the frames tell only through the sensors' noise,
-    /// quantisation and delay). Empty without one: the frames are the states then.
-    pub truth: Vec<[f64; 9]>,
 }
 
 /// The plant stepped in process on a thread of its own, which owns the simulator and

@@ -1,7 +1,7 @@
-//! What a server session reports: its packet [`Counters`], wall-clock [`Timing`] and
-//! the [`Report`] holding them. Re-exported from [`server`](super::server).
+//! What a server session reports: its packet [`Counters`], wall-clock [`Timing`], the
+//! [`Record`] of its frames and commands and the [`Report`] holding them. Re-exported
+//! from [`server`](super::server).
 
-use super::session::Record;
 use std::net::SocketAddr;
 
 /// Packet counts of a session.
@@ -79,6 +79,24 @@ pub struct Report {
     pub timing: Timing,
     /// Frames and commands, when [`ServerOptions::record`](super::server::ServerOptions::record).
     pub record: Option<Record>,
+}
+
+/// Every sensor frame a session sent and every command it applied.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct Record {
+    /// Sensor frames in [`Sensors::to_array`](super::frame::Sensors::to_array) order,
+    /// steps 0..=n (the last the end's): what went on the wire, the measured values when
+    /// the plant has a sensor model.
+    pub sensors: Vec<[f64; 9]>,
+    /// The command applied at each step 0..n (the held one where none came).
+    pub commands: Vec<[f64; 2]>,
+    /// Whether step n's command was held (none came in time).
+    pub held: Vec<bool>,
+    /// With a sensor model: the true states at each frame, as
+    /// [`PlantLoop::truth`](super::server::PlantLoop::truth) (where the plant went, which
+    /// the frames tell only through the sensors' noise, quantisation and delay). Empty
+    /// without one: the frames are the states then.
+    pub truth: Vec<[f64; 9]>,
 }
 
 /// The periods of a session in bounded memory, however long it runs: counts in
