@@ -5,24 +5,32 @@
 //! vessel with actuator dynamics: a singular perturbation approach", as corrected by the
 //! project's `MODEL.md` (every `[fix]` there is implemented here).
 //!
-//! Layers, bottom up:
+//! Layers, bottom up; each module imports only from its own layer and those before it
+//! (`tests/layers.rs` reads the sources to hold that, and that no modules import each
+//! other in a cycle):
+//! - [`real`], [`error`], [`fields`]: the scalar type (`f32` or `f64`), the heap-free
+//!   errors naming the field at fault, and the parameter types' fields walked by name
+//!   (what the binding converts);
 //! - [`model`]: the roll/yaw vessel, eqs. (1)–(8), and the flap servo, eqs. (11)–(12), as
 //!   pure functions of state and input;
-//! - [`fields`]: the parameter types' fields walked by name (what the binding converts);
 //! - [`control`]: the discrete-time controllers (RISE slow loop (37)–(44), DOB fast loop
 //!   (22)–(25), the state-feedback baseline, the reference model). `no_std`, no heap,
-//!   generic over `f32` and `f64`;
+//!   generic over `f32` and `f64`. Firmware embeds this layer, so it reaches none above;
 //! - [`sea`] (std): spectra, equal-energy components and the wave moments (MODEL.md §8),
 //!   with [`sea::spreading`], the directions of short-crested seas (MODEL.md §14);
 //! - [`plant`]: the plant's parts beyond the model: [`plant::flap_limits`], the servo's
 //!   deflection stops and rate limits and their per-run counts (MODEL.md §12), `no_std`;
 //!   [`plant::sensors`] (std), bias, noise, quantisation and delay of the measurements
 //!   (MODEL.md §13);
-//! - [`sim`] (std): the multi-rate scheme of MODEL.md §9 and its logging;
-//! - [`hil`]: the plant in the loop with real firmware over UDP (docs/hil.md): its
-//!   frame codec [`hil::frame`] is `no_std` and heap-free, the server and client std;
+//! - [`metrics`] (std): a run's metrics, accumulated tick by tick (MODEL.md §9's
+//!   logging rule, §12, §15);
+//! - [`sim`] (std): the multi-rate scheme of MODEL.md §9, the plant stepped by it, and its
+//!   logging;
 //! - [`batch`] (std): Monte Carlo batches over drawn sea states and plant uncertainty,
-//!   each run's draws keyed by (seed, run index), in parallel on a local rayon pool;
+//!   each run's draws keyed by (seed, run index), in parallel on a local rayon pool
+//!   (docs/montecarlo.md);
+//! - [`hil`]: the plant in the loop with real firmware over UDP (docs/hil.md): its
+//!   frame codec [`hil::frame`] is `no_std` and heap-free, the server and client std.
 //!
 //! Without the default `std` feature the crate is `#![no_std]`: only [`model`],
 //! [`control`], [`plant::flap_limits`] and [`hil::frame`] remain, which is what firmware embeds.

@@ -1,6 +1,6 @@
-//! What a batch draws from (MODEL.md §11's Monte Carlo study): the sea-state ranges,
-//! the spectrum, the plant's relative uncertainty and the distribution of the deviates,
-//! each with its one `validate`.
+//! What a batch draws from (the Monte Carlo study of docs/montecarlo.md): the sea-state
+//! ranges, the spectrum, the plant's relative uncertainty and the distribution of the
+//! deviates, each with its one `validate`.
 use super::SERVO_FIELDS;
 use crate::error::{check, Error, Result};
 use crate::model::Vessel;

@@ -1,5 +1,6 @@
-//! How a session runs (docs/hil.md): which loop the client runs ([`Rate`]), what paces
-//! the steps ([`Pace`]) and the server's [`ServerOptions`]. Re-exported from
+//! How a session runs (docs/hil.md): which loop the client runs ([`Rate`]: a step of T_f
+//! or of T_s, MODEL.md §9), what paces the steps ([`Pace`]) and the server's
+//! [`ServerOptions`]. Re-exported from
 //! [`server`](super::server). A module of its own below the server, the plant loop and
 //! the client, which all step by a [`Rate`]: in the server, the plant loop and the server
 //! imported each other.

@@ -1,6 +1,8 @@
 //! The simulated hardware (MODEL.md §9 steps 2–3): the vessel of eqs. (1)–(8) in its
 //! sea, advanced by RK4 over T_s, and the flap servos of eq. (11), advanced by RK4 over
-//! T_f with d2 at the stage times.
+//! T_f with d2 at the stage times. The parts it applies, the flap limits (MODEL.md §12),
+//! are the [`plant`](crate::plant) layer's; this is their stepping by the scheme, so it
+//! is the simulator's.
 use super::{RunOptions, ServoDisturbance, Simulator};
 use crate::control::VesselMeasurement;
 use crate::error::{check, Result};
