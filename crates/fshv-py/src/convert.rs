@@ -18,6 +18,14 @@ pub(crate) fn float_of(obj: &Bound<'_, PyAny>, field: &str) -> PyResult<f64> {
         )));
     }
     obj.extract::<f64>().map_err(|_| {
+        // an int past ±1.8e308: a value out of range, not a wrong type (pyo3 raises a
+        // bare OverflowError)
+        if obj.is_instance_of::<pyo3::types::PyInt>() {
+            return PyValueError::new_err(format!(
+                "invalid {field} = {}: beyond the range of a float",
+                short_repr(obj)
+            ));
+        }
         let ty = obj
             .get_type()
             .name()
@@ -143,7 +151,15 @@ pub(crate) fn as_dict<'py>(obj: &Bound<'py, PyAny>, what: &str) -> PyResult<Boun
     })
 }
 
-pub(crate) fn int_of(obj: &Bound<'_, PyAny>, field: &str) -> PyResult<usize> {
+/// An integer field in `range`, said as `bounds` in the refusal: a TypeError naming the
+/// field for a bool, a float or a non-integer, a ValueError for one out of range however
+/// large (pyo3's own conversion to a Rust integer raises an OverflowError naming nothing).
+fn int_in(
+    obj: &Bound<'_, PyAny>,
+    field: &str,
+    range: std::ops::RangeInclusive<i128>,
+    bounds: &str,
+) -> PyResult<i128> {
     if obj.is_instance_of::<pyo3::types::PyBool>() || obj.is_instance_of::<pyo3::types::PyFloat>() {
         return Err(PyTypeError::new_err(format!(
             "{field} must be an integer, got {}",
@@ -156,18 +172,22 @@ pub(crate) fn int_of(obj: &Bound<'_, PyAny>, field: &str) -> PyResult<usize> {
             short_repr(obj)
         ))
     })?;
-    let v: i128 = index.extract().map_err(|_| {
-        PyValueError::new_err(format!(
-            "invalid {field} = {}: far too large",
-            short_repr(obj)
-        ))
-    })?;
-    if !(0..=(1i128 << 53)).contains(&v) {
-        return Err(PyValueError::new_err(format!(
-            "invalid {field} = {v}: must be >= 0 and <= 2**53"
-        )));
+    match index.extract::<i128>() {
+        Ok(v) if range.contains(&v) => Ok(v),
+        _ => Err(PyValueError::new_err(format!(
+            "invalid {field} = {}: must be {bounds}",
+            short_repr(&index)
+        ))),
     }
-    Ok(v as usize)
+}
+
+pub(crate) fn int_of(obj: &Bound<'_, PyAny>, field: &str) -> PyResult<usize> {
+    int_in(obj, field, 0..=1i128 << 53, ">= 0 and <= 2**53").map(|v| v as usize)
+}
+
+/// A UDP port, `port` in the refusal: an integer in 0..=65535 (0: the OS picks one).
+pub(crate) fn port_of(obj: &Bound<'_, PyAny>) -> PyResult<u16> {
+    int_in(obj, "port", 0..=u16::MAX as i128, "an integer in 0..=65535").map(|v| v as u16)
 }
 
 pub(crate) fn seed_of(obj: &Bound<'_, PyAny>) -> PyResult<u64> {

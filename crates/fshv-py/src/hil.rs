@@ -13,7 +13,7 @@ use fshv_core::hil::server::{HilError, PlantServer, Rate, Report, ServerOptions,
 use fshv_core::sea::Components;
 use fshv_core::sim::{RunOptions, Simulator};
 use numpy::PyArray1;
-use pyo3::exceptions::{PyOSError, PyRuntimeError, PyValueError};
+use pyo3::exceptions::{PyOSError, PyRuntimeError, PyTypeError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -26,6 +26,17 @@ fn hil_error(e: HilError) -> PyErr {
         HilError::Invalid(e) => value_error(e),
         HilError::Io(e) => PyOSError::new_err(format!("HIL socket: {e}")),
     }
+}
+
+// Extractors of the arguments with a default (`from_py_with` takes a function, not the
+// argument's name): a value out of range is a ValueError naming it, where pyo3's own
+// conversion raises a bare OverflowError.
+fn command_timeout_of(obj: &Bound<'_, PyAny>) -> PyResult<f64> {
+    float_of(obj, "command_timeout")
+}
+
+fn client_timeout_of(obj: &Bound<'_, PyAny>) -> PyResult<f64> {
+    float_of(obj, "timeout")
 }
 
 fn rate_of(s: &str) -> PyResult<Rate> {
@@ -191,14 +202,14 @@ impl PyPlantServer {
         config: &Bound<'_, PyAny>,
         duration: &Bound<'_, PyAny>,
         host: &str,
-        port: u16,
+        #[pyo3(from_py_with = port_of)] port: u16,
         components: Option<&Bound<'_, PyAny>>,
         servo_disturbance: Option<&Bound<'_, PyAny>>,
         initial: Option<&Bound<'_, PyAny>>,
         rate: &str,
         pace: &str,
-        hello_timeout: Option<f64>,
-        command_timeout: f64,
+        hello_timeout: Option<&Bound<'_, PyAny>>,
+        #[pyo3(from_py_with = command_timeout_of)] command_timeout: f64,
         record: bool,
         seed: Option<&Bound<'_, PyAny>>,
     ) -> PyResult<Self> {
@@ -217,7 +228,10 @@ impl PyPlantServer {
                     "invalid pace = {pace:?}: must be \"lockstep\", \"realtime\" or \"free\""
                 ))
             })?,
-            hello_timeout_s: hello_timeout.unwrap_or(f64::INFINITY),
+            hello_timeout_s: match hello_timeout {
+                Some(t) => float_of(t, "hello_timeout")?,
+                None => f64::INFINITY,
+            },
             command_timeout_s: command_timeout,
             record,
         };
@@ -267,8 +281,15 @@ impl PyPlantServer {
     fn wait<'py>(
         &self,
         py: Python<'py>,
-        timeout: Option<f64>,
+        timeout: Option<&Bound<'py, PyAny>>,
     ) -> PyResult<Option<Bound<'py, PyDict>>> {
+        let timeout = timeout.map(|t| float_of(t, "timeout")).transpose()?;
+        if let Some(t) = timeout.filter(|t| t.is_nan() || *t < 0.0) {
+            // NaN would never time out, and a negative wait has no meaning
+            return Err(PyValueError::new_err(format!(
+                "invalid timeout = {t}: must be >= 0 (s), or None to wait until the end"
+            )));
+        }
         let t0 = Instant::now();
         loop {
             let finished = match &*self.state()? {
@@ -326,12 +347,13 @@ impl Drop for PyPlantServer {
 pub(crate) fn hil_client<'py>(
     py: Python<'py>,
     host: &str,
-    port: u16,
+    #[pyo3(from_py_with = port_of)] port: u16,
     config: &Bound<'py, PyAny>,
-    course: f64,
+    course: &Bound<'py, PyAny>,
     rate: &str,
-    timeout: f64,
+    #[pyo3(from_py_with = client_timeout_of)] timeout: f64,
 ) -> PyResult<Bound<'py, PyDict>> {
+    let course = float_of(course, "course")?;
     let sim =
         Simulator::new(config_of(&as_dict(config, "Simulator config")?)?).map_err(value_error)?;
     let rate = rate_of(rate)?;
@@ -412,7 +434,14 @@ impl PyStepper {
     /// the GIL held: a step is microseconds, and releasing the GIL while holding the
     /// lock deadlocked another thread's `sensors()` (it waits for the lock, holding the
     /// GIL the step needs to return).
-    fn step(&self, command: (f64, f64)) -> PyResult<[f64; 9]> {
+    fn step(&self, command: &Bound<'_, PyAny>) -> PyResult<[f64; 9]> {
+        let (r, a): (Bound<'_, PyAny>, Bound<'_, PyAny>) = command.extract().map_err(|_| {
+            PyTypeError::new_err(format!(
+                "command must be a tuple (rudder, aileron), got {}",
+                short_repr(command)
+            ))
+        })?;
+        let command = (float_of(&r, "command[0]")?, float_of(&a, "command[1]")?);
         for (i, v) in [command.0, command.1].into_iter().enumerate() {
             if !v.is_finite() {
                 // as the wire decoder refuses them: the plant would carry on with NaN
