@@ -10,8 +10,9 @@
 //!   pure functions of state and input;
 //! - [`fields`]: the parameter types' fields walked by name (what the binding converts);
 //! - [`control`]: the discrete-time controllers (RISE slow loop (37)–(44), DOB fast loop
-//!   (22)–(25), the state-feedback baseline, the reference model). `no_std`, no heap,
-//!   generic over `f32` and `f64`;
+//!   (22)–(25), the state-feedback baseline, the reference model) and the slow estimator
+//!   with sensor-fault gating (MODEL.md §17–18). `no_std`, no heap, generic over `f32`
+//!   and `f64`;
 //! - [`flap_limits`]: the plant servo's deflection stops and rate limits and their
 //!   per-run counts (MODEL.md §12), `no_std`;
 //! - [`sea`] (std): spectra, equal-energy components and the wave moments (MODEL.md §8);

@@ -5,11 +5,17 @@
 //! - [`StateFeedback`] and [`ServoFeedback`]: the paper's standard singular-perturbation
 //!   baseline (MODEL.md §6), slow and fast;
 //! - [`ReferenceModel`]: the third-order course reference (MODEL.md §7), with optional
-//!   turn-rate and turn-acceleration limits ([`TurnLimits`], §16).
+//!   turn-rate and turn-acceleration limits ([`TurnLimits`], §16);
+//! - [`SlowEstimator`] ([`estimator`]): the Kalman filter between the slow sensors and the
+//!   slow controller (MODEL.md §17) on x = [φ, ψ, p, r, b_p, b_r], RK4 prediction of the
+//!   nominal vessel plus the Gauss–Markov wave accelerations b, Joseph-form correction
+//!   with the kept channels and §18's per-channel gate ν_i²/(P⁻_ii + R_ii) ≤ gate; it
+//!   predicts the delayed measurements' estimate forward to t_k.
 //!
 //! Each is a plain struct, `Copy`, of fixed size (no heap, no allocation anywhere):
 //! `new(params) -> Result<Self, Error>`, `step(&mut self, measurement, ...) -> Result<command, Error>`,
-//! `reset()`. [`Gains`] gathers every gain with the project's two presets.
+//! `reset()` (the estimator's step is split in two around the slow controller:
+//! `correct_and_predict(&y)` before it, `advance(&δ̂)` after it). [`Gains`] gathers every gain with the project's two presets.
 //!
 //! # Errors instead of panics
 //! No `step` panics, whatever it is given. It returns `Ok` only with a finite command.
@@ -30,6 +36,7 @@
 //! Everything is generic over `f32` and `f64` (`Gains::DEFAULT.cast::<f32>()` and
 //! `Vessel::TABLE1.cast()`, `Servo::TABLE1.cast()` give the presets in `f32`).
 mod dob;
+pub mod estimator;
 mod hold;
 mod reference;
 mod rise;
@@ -38,6 +45,7 @@ mod state_feedback;
 #[cfg(feature = "std")]
 pub(crate) use dob::StepFast;
 pub use dob::{Dob, FastOutput, FastParams, ServoFeedback};
+pub use estimator::{EstimatorMatrices, EstimatorOutput, EstimatorParams, SlowEstimator};
 pub use hold::{CommandHold, HoldKind};
 pub use reference::{Reference, ReferenceModel, TurnLimits};
 pub use rise::{Rise, RiseParams, SlowOutput};

@@ -1,0 +1,157 @@
+use super::*;
+use nalgebra::Matrix4;
+
+/// A filter whose matrices need no std: identity dynamics, unit covariances.
+fn plain(delay: usize) -> SlowEstimator<f64> {
+    let par = EstimatorParams {
+        delay,
+        ..EstimatorParams::TYPICAL
+    };
+    let m = EstimatorMatrices {
+        a_d: Matrix6::identity(),
+        q_d: Matrix6::identity() * 1e-4,
+        r: Matrix4::identity() * 1e-2,
+        p_inf: Matrix6::identity(),
+    };
+    SlowEstimator::from_matrices(&par, Vessel::TABLE1, &m).unwrap()
+}
+
+fn meas(v: [f64; 4]) -> VesselMeasurement<f64> {
+    VesselMeasurement {
+        roll: v[0],
+        yaw: v[1],
+        roll_rate: v[2],
+        yaw_rate: v[3],
+    }
+}
+
+#[test]
+fn bad_parameters_and_matrices_are_refused_by_name() {
+    let msg = |par: EstimatorParams<f64>| par.validate().unwrap_err().to_string();
+    let t = EstimatorParams::TYPICAL;
+    t.validate().unwrap();
+    assert!(msg(EstimatorParams { tau_b: 0.0, ..t }).contains("estimator.tau_b = 0"));
+    assert!(msg(EstimatorParams {
+        sigma_b: [0.085, -1.0],
+        ..t
+    })
+    .contains("estimator.sigma_b[1]"));
+    assert!(msg(EstimatorParams { delay: 17, ..t }).contains("estimator.delay = 17"));
+    assert!(msg(EstimatorParams {
+        gate: f64::NAN,
+        ..t
+    })
+    .contains("estimator.gate = NaN"));
+    assert!(msg(EstimatorParams { gate: 0.0, ..t }).contains("estimator.gate = 0"));
+    EstimatorParams {
+        gate: f64::INFINITY,
+        ..t
+    }
+    .validate()
+    .unwrap();
+    let good = *plain(0).matrices();
+    let s = |m: &Matrix6<f64>| m.transpose().as_slice().to_vec();
+    let r: Vec<f64> = good.r.as_slice().to_vec();
+    let e = SlowEstimator::from_slices(
+        &t,
+        Vessel::TABLE1,
+        &s(&good.a_d)[..35],
+        &s(&good.q_d),
+        &r,
+        &s(&good.p_inf),
+    );
+    assert!(e
+        .unwrap_err()
+        .to_string()
+        .contains("estimator.a_d (entries) = 35"));
+    let refused = |edit: fn(&mut EstimatorMatrices<f64>)| {
+        let mut bad = good;
+        edit(&mut bad);
+        bad.validate().unwrap_err().to_string()
+    };
+    assert!(refused(|m| m.q_d[(4, 4)] = f64::INFINITY).contains("estimator.q_d = inf"));
+    assert!(refused(|m| m.r[(2, 2)] = -1e-3).contains("estimator.r (Cholesky pivot) = -0.001"));
+    assert!(refused(|m| m.p_inf[(0, 1)] = 0.5).contains("estimator.p_inf (asymmetry)"));
+    // Row-major slices give the same filter as the matrices.
+    let e = SlowEstimator::from_slices(
+        &t,
+        Vessel::TABLE1,
+        &s(&good.a_d),
+        &s(&good.q_d),
+        &r,
+        &s(&good.p_inf),
+    )
+    .unwrap();
+    assert_eq!(e.matrices(), &good);
+}
+
+#[test]
+fn errors_leave_the_state_untouched() {
+    let mut e = plain(2);
+    let fresh = e;
+    // Tick 0 starts the estimate from y_0: a non-finite one cannot.
+    assert!(matches!(
+        e.correct_and_predict(&meas([0.0, f64::NAN, 0.0, 0.0])),
+        Err(Error::NonFinite { field: "yaw", .. })
+    ));
+    assert_eq!(e, fresh);
+    assert!(
+        e.advance(&Vector2::zeros()).is_err(),
+        "advance before correct"
+    );
+    assert_eq!(e, fresh);
+    for k in 0..5 {
+        e.correct_and_predict(&meas([0.01 * k as f64, 0.1, 0.0, 0.0]))
+            .unwrap();
+        let before = e;
+        let twice = e.correct_and_predict(&meas([0.0; 4])).unwrap_err();
+        assert!(
+            twice.to_string().contains("estimator call order"),
+            "{twice}"
+        );
+        assert!(matches!(
+            e.advance(&Vector2::new(0.0, f64::INFINITY)),
+            Err(Error::NonFinite {
+                field: "delta_hat[1] (aileron)",
+                ..
+            })
+        ));
+        assert_eq!(e, before);
+        e.advance(&Vector2::new(0.01, 0.0)).unwrap();
+    }
+    // An overflowing measurement (finite, gate off) overflows the state: refused.
+    let mut e2 = SlowEstimator {
+        par: EstimatorParams {
+            gate: f64::INFINITY,
+            ..*e.params()
+        },
+        ..e
+    };
+    let before = e2;
+    assert!(e2
+        .correct_and_predict(&meas([f64::MAX, 0.0, 0.0, 0.0]))
+        .is_err());
+    assert_eq!(e2, before);
+    e.reset();
+    assert_eq!(e, fresh);
+}
+
+#[test]
+fn empty_kept_set_changes_nothing_and_masking_zeros_the_left_out_columns() {
+    let mut e = plain(0);
+    e.correct_and_predict(&meas([0.0; 4])).unwrap();
+    e.advance(&Vector2::zeros()).unwrap();
+    let (x, p) = e.kept();
+    let out = e.correct_and_predict(&meas([f64::NAN; 4])).unwrap();
+    assert_eq!(out.rejected, [true; 4]);
+    assert_eq!(e.kept(), (x, p));
+    let k = e.gain([true, false, true, false]).unwrap();
+    assert!(k
+        .column(1)
+        .iter()
+        .chain(k.column(3).iter())
+        .all(|&v| v == 0.0));
+}
+
+#[cfg(feature = "std")]
+mod std_side;
