@@ -187,3 +187,61 @@ fn no_controller_allocates() {
         assert_eq!(n, 0, "{name} allocated {n} times in {N} steps");
     }
 }
+
+/// The slow estimator (MODEL.md §17–18) over N ticks, every 10th measurement hostile
+/// and followed by refused calls (a second correction, a NaN δ̂), so that the error
+/// path is counted too.
+/// (δ̂ stays plausible: a finite but absurd one is accepted and sends the estimate
+/// where every later prediction overflows, which tests nothing about allocation.)
+fn estimator_steps<T: Real>() -> usize {
+    use fshv_core::control::{EstimatorMatrices, EstimatorParams, SlowEstimator};
+    let mut est = SlowEstimator::<T>::from_matrices(
+        &EstimatorParams::TYPICAL.cast(),
+        fshv_core::model::Vessel::TABLE1.cast(),
+        &EstimatorMatrices::TYPICAL.cast(),
+    )
+    .unwrap();
+    let mut rng = Rng(11);
+    let draws: Vec<[T; 6]> = (0..N)
+        .map(|k| {
+            let v: [f64; 6] = core::array::from_fn(|i| {
+                if k % 10 == 9 && i < 4 {
+                    rng.hostile()
+                } else {
+                    0.01 * (2.0 * rng.unit() - 1.0)
+                }
+            });
+            v.map(c::<T>)
+        })
+        .collect();
+    let (mut ok, mut err) = (0usize, 0usize);
+    let mut tally = |r: bool| if r { ok += 1 } else { err += 1 };
+    let n = allocations(|| {
+        for (k, d) in draws.iter().enumerate() {
+            let y = VesselMeasurement {
+                roll: d[0],
+                yaw: d[1],
+                roll_rate: d[2],
+                yaw_rate: d[3],
+            };
+            tally(est.correct_and_predict(&y).is_ok());
+            if k % 10 == 9 {
+                tally(est.correct_and_predict(&y).is_ok());
+                tally(est.advance(&Vector2::new(c::<T>(f64::NAN), d[5])).is_ok());
+            }
+            tally(est.advance(&Vector2::new(d[4], d[5])).is_ok());
+        }
+        est.reset();
+    });
+    assert!(
+        ok > N && err >= N / 5,
+        "ok {ok}, err {err}: both paths must run"
+    );
+    n
+}
+
+#[test]
+fn the_estimator_does_not_allocate() {
+    assert_eq!(estimator_steps::<f32>(), 0);
+    assert_eq!(estimator_steps::<f64>(), 0);
+}

@@ -9,7 +9,8 @@
 //! closes the loop of a 60° course change for 60 s against the crate's own plant model
 //! (`model`, also no_std), integrated at the fast rate by semi-implicit Euler: the
 //! autopilot runs the reference model, with the typical turn limits of MODEL.md §16
-//! (5°/s, 2°/s²), and RISE at 100 Hz, the flap drives the DOB at 2 kHz; then it steps
+//! (5°/s, 2°/s²), the slow estimator of §17–18 (from its embedded constants) and RISE
+//! on its estimate at 100 Hz, the flap drives the DOB at 2 kHz; then it steps
 //! the baseline pair once, and round-trips frames of the HIL codec (`hil::frame`). It
 //! prints a summary and exits 0 if the heading settled within
 //! 0.5° of the command and the reference kept to its turn limits, 1 otherwise, 2 if a
@@ -29,8 +30,8 @@
 #![no_main]
 
 use fshv_core::control::{
-    Dob, FastParams, Gains, Reference, ReferenceModel, Rise, RiseParams, ServoFeedback,
-    StateFeedback, TurnLimits, VesselMeasurement,
+    Dob, EstimatorMatrices, EstimatorParams, FastParams, Gains, Reference, ReferenceModel, Rise,
+    RiseParams, ServoFeedback, SlowEstimator, StateFeedback, TurnLimits, VesselMeasurement,
 };
 use fshv_core::hil::frame::{Body, Frame, Sensors, MAX_FRAME_LEN};
 use fshv_core::model::{Servo, Vessel, VesselModel};
@@ -134,6 +135,8 @@ struct Outcome {
     ref_within_limits: bool,
     max_roll_deg: f64,
     max_delta_deg: f64,
+    /// Samples the estimator's gate left out (perfect sensors: none expected).
+    rejected: u64,
 }
 
 fn turn() -> Result<Outcome, Error> {
@@ -150,8 +153,18 @@ fn turn() -> Result<Outcome, Error> {
         limits.a_max.unwrap_or(f32::INFINITY),
     );
     let (mut max_ref_rate, mut ref_within_limits) = (0.0f32, true);
+    // The estimator of MODEL.md §17 between the sensors and RISE, from the embedded
+    // constants (no std to compute them here). These sensors have no delay.
+    let est_par = EstimatorParams {
+        delay: 0,
+        ..EstimatorParams::TYPICAL.cast::<f32>()
+    };
+    let mut est =
+        SlowEstimator::from_matrices(&est_par, vessel, &EstimatorMatrices::TYPICAL.cast())?;
+    let mut rejected = 0u64;
     rise.reset();
     dob.reset();
+    est.reset();
 
     // The plant, in f64.
     let plant = VesselModel::new(Vessel::TABLE1)?;
@@ -175,7 +188,11 @@ fn turn() -> Result<Outcome, Error> {
         let r = refm.step(course)?;
         max_ref_rate = max_ref_rate.max(r.yaw_rate.abs());
         ref_within_limits &= r.yaw_rate.abs() <= r_max && r.yaw_accel.abs() <= a_max;
-        let delta_cmd = rise.step(&y, &r)?.delta_cmd;
+        let e = est.correct_and_predict(&y)?;
+        rejected += e.rejected.iter().filter(|&&r| r).count() as u64;
+        let delta_cmd = rise.step(&e.estimate, &r)?.delta_cmd;
+        // δ̂_k: the flap deflection the fast loop measures at substep 0 of this tick.
+        est.advance(&z1.map(|v| v as f32))?;
         for _ in 0..M {
             // Flap drives, 2 kHz.
             let u = dob
@@ -196,6 +213,7 @@ fn turn() -> Result<Outcome, Error> {
         ref_within_limits,
         max_roll_deg: max_roll.to_degrees(),
         max_delta_deg: max_delta.to_degrees(),
+        rejected,
     })
 }
 
@@ -273,6 +291,8 @@ fn sizes<T: fshv_core::Real>(out: &mut Out) {
         .uint(size_of::<ServoFeedback<T>>() as u64);
     out.str(", ReferenceModel ")
         .uint(size_of::<ReferenceModel<T>>() as u64);
+    out.str(", SlowEstimator ")
+        .uint(size_of::<SlowEstimator<T>>() as u64);
 }
 
 fn error_field(e: &Error) -> &'static str {
@@ -302,7 +322,9 @@ pub extern "C" fn main(_argc: i32, _argv: *const *const u8) -> i32 {
                 .fixed3(o.max_roll_deg)
                 .str(" deg, max |delta| ")
                 .fixed3(o.max_delta_deg)
-                .str(" deg; baseline refuses NaN: ")
+                .str(" deg; estimator gate rejections ")
+                .uint(o.rejected)
+                .str("; baseline refuses NaN: ")
                 .str(if refused { "yes" } else { "NO" })
                 .str("; HIL frame codec round trip: ")
                 .str(if codec { "yes" } else { "NO" })
