@@ -14,8 +14,9 @@
 //! - [`model`]: the roll/yaw vessel, eqs. (1)–(8), and the flap servo, eqs. (11)–(12), as
 //!   pure functions of state and input;
 //! - [`control`]: the discrete-time controllers (RISE slow loop (37)–(44), DOB fast loop
-//!   (22)–(25), the state-feedback baseline, the reference model). `no_std`, no heap,
-//!   generic over `f32` and `f64`. Firmware embeds this layer, so it reaches none above;
+//!   (22)–(25), the state-feedback baseline, the reference model) and the slow estimator
+//!   with sensor-fault gating (MODEL.md §17–18). `no_std`, no heap, generic over `f32`
+//!   and `f64`. Firmware embeds this layer, so it reaches none above;
 //! - [`sea`] (std): spectra, equal-energy components and the wave moments (MODEL.md §8),
 //!   with [`sea::spreading`], the directions of short-crested seas (MODEL.md §14);
 //! - [`plant`]: the plant's parts beyond the model: [`plant::flap_limits`], the servo's

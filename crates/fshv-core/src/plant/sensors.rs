@@ -24,6 +24,7 @@
 //! value: a channel whose σ is zero advances its stream by the two uniforms without the
 //! transform, and a group (slow or fast) whose channels are all neutral draws nothing,
 //! its stream being read by nothing else.
+use crate::control::EstimatorParams;
 use crate::error::{check, Result};
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -296,5 +297,41 @@ impl Sensors {
             y[i] = v;
         }
         y
+    }
+}
+
+impl SensorSpec {
+    /// The slow estimator's parameters for these sensors' slow channels (MODEL.md §17:
+    /// R from each channel's noise σ and quantum q, absent: 0; the one delay d), the rest
+    /// (T_s, τ_b, σ_b, §18's gate) from `base`. The four slow delays must be equal: the
+    /// estimator takes one delay for all four channels.
+    pub fn estimator_params(&self, base: &EstimatorParams<f64>) -> Result<EstimatorParams<f64>> {
+        let slow =
+            |v: &[Option<f64>; 8]| -> [f64; 4] { core::array::from_fn(|i| v[i].unwrap_or(0.0)) };
+        let d = self.delay[0].unwrap_or(0);
+        for (i, name) in [
+            "sensors.delay.yaw",
+            "sensors.delay.roll_rate",
+            "sensors.delay.yaw_rate",
+        ]
+        .into_iter()
+        .enumerate()
+        {
+            let di = self.delay[i + 1].unwrap_or(0);
+            check(
+                name,
+                di as f64,
+                di == d,
+                "equal to sensors.delay.roll: the estimator takes one delay for all four slow channels",
+            )?;
+        }
+        let par = EstimatorParams {
+            noise: slow(&self.noise),
+            quantum: slow(&self.quantum),
+            delay: d,
+            ..*base
+        };
+        par.validate()?;
+        Ok(par)
     }
 }
