@@ -167,7 +167,7 @@ def test_sampling_seeds_zero_leaves_it_out_and_negative_is_refused(tmp_path):
 
 
 def test_cli_passes_sampling_seeds(monkeypatch, tmp_path):
-    import fshv.cli.app
+    import fshv.cli.paper
 
     seen = {}
 
@@ -184,4 +184,4 @@ def test_cli_passes_sampling_seeds(monkeypatch, tmp_path):
     assert seen["sampling_seeds"] == 7
     with pytest.raises(Stop):
         main(["paper", "--out", str(tmp_path)])
-    assert seen["sampling_seeds"] == fshv.cli.app.SAMPLING_SEEDS > 0
+    assert seen["sampling_seeds"] == fshv.cli.paper.SAMPLING_SEEDS > 0

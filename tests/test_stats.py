@@ -266,8 +266,7 @@ def test_cli_compare_and_operability(capsys, tmp_path):
     assert "rms_roll_deg <= 0.5" in out and "wave_heading_deg" in out and png.exists()
     assert main(["compare", "--runs", "2", "--duration", "1", "--metrics", "warp"]) == 2
     assert "unknown metric" in capsys.readouterr().err
-    with pytest.raises(SystemExit):
-        main(["compare", "--a", "pid"])
+    assert main(["compare", "--a", "pid"]) == 2  # a parse error: main returns, no SystemExit
     assert "unknown controller 'pid'" in capsys.readouterr().err
 
 

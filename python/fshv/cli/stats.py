@@ -4,45 +4,13 @@ from __future__ import annotations
 
 import argparse
 import time
-from typing import Any, Dict, List, Optional, Tuple
+from typing import Any, Dict, Optional, Tuple
 
 from ..batch.montecarlo import SeaDistribution, Uncertainty
-from ..model.params import Gains
-from ..simulator import Simulator
-from ._common import cli_range
+from . import _common as common
+from ._common import CONTROLLERS, controller_spec
 
-CONTROLLERS = ("rise_dob", "state_feedback")
-
-
-def controller_spec(text: str) -> Simulator:
-    """``"rise_dob"`` or ``"rise_dob:tuned.json"`` (gains of :meth:`Gains.save`) → a
-    Simulator (an argparse type).
-
-    Parameters
-    ----------
-    text : str
-        ``CONTROLLER[:GAINS.json]``.
-
-    Returns
-    -------
-    Simulator
-        That controller with those gains (default gains without a file).
-
-    Raises
-    ------
-    argparse.ArgumentTypeError
-        An unknown controller, or a gains file that does not load.
-    """
-    name, _, path = text.partition(":")
-    if name not in CONTROLLERS:
-        raise argparse.ArgumentTypeError(
-            f"unknown controller {name!r}: {' or '.join(CONTROLLERS)}, optionally :GAINS.json"
-        )
-    try:
-        gains = Gains.load(path) if path else None
-    except (OSError, ValueError, TypeError) as e:
-        raise argparse.ArgumentTypeError(f"gains file {path!r}: {e}") from None
-    return Simulator(controller=name, gains=gains)
+__all__ = ["CONTROLLERS", "controller_spec", "add_parsers", "run"]
 
 
 def _key_value(text: str) -> Tuple[str, float]:
@@ -55,45 +23,20 @@ def _key_value(text: str) -> Tuple[str, float]:
         raise argparse.ArgumentTypeError(f"{text!r} is not KEY=NUMBER") from None
 
 
-def _floats(text: str) -> List[float]:
-    try:
-        return [float(x) for x in text.split(",") if x.strip()]
-    except ValueError:
-        raise argparse.ArgumentTypeError(
-            f"{text!r} is not a comma-separated list of numbers"
-        ) from None
-
-
-def _draw_options(p: argparse.ArgumentParser, runs: int, course: float) -> None:
-    p.add_argument("--runs", type=int, default=runs, help=f"runs per batch (default {runs})")
-    p.add_argument("--course", type=float, default=course, help="course command, deg")
-    p.add_argument("--duration", type=float, default=60.0, help="simulated time per run, s")
-    p.add_argument("--n-components", type=int, default=50, help="wave components per run")
-    p.add_argument("--spectrum", default="ittc", choices=("ittc", "jonswap"))
-    p.add_argument(
-        "--uncertainty", type=float, default=0.2, help="relative plant uncertainty (uniform)"
-    )
-    p.add_argument("--servo-uncertainty", type=float, default=0.1, help="of the servo's a2, b2")
-    p.add_argument("--seed", type=int, default=0, help="seeds the draws")
-    p.add_argument("--workers", type=int, default=None, help="threads (default: every CPU)")
-    p.add_argument("--plot", default=None, metavar="PNG", help="write a figure")
-    p.add_argument("--no-progress", action="store_true", help="no progress bar")
-
-
-def _controller_option(p: argparse.ArgumentParser, flag: str, default: str) -> None:
-    p.add_argument(
-        flag,
-        type=controller_spec,
-        default=controller_spec(default),
-        help=f"CONTROLLER[:GAINS.json] (default {default})",
-    )
+def _draw_options(p: argparse.ArgumentParser, runs: int, course: float, per: str) -> None:
+    common.add_runs(p, runs, per=per)
+    common.add_course(p, course)
+    common.add_duration(p)
+    common.add_draw_options(p)
+    common.add_seed(p, 0)
+    common.add_workers(p)
+    common.add_plot(p)
+    common.add_no_progress(p)
 
 
 def _sea_options(p: argparse.ArgumentParser) -> None:
-    p.add_argument("--hs", type=cli_range, default=(0.5, 2.5), help="m: VALUE or LOW:HIGH")
-    p.add_argument(
-        "--direction", type=cli_range, default=(0.0, 360.0), help="deg: VALUE or LOW:HIGH"
-    )
+    common.add_hs(p, (0.5, 2.5), form="range")
+    common.add_direction(p, (0.0, 360.0), form="range")
 
 
 def add_parsers(sub: Any) -> None:
@@ -104,53 +47,72 @@ def add_parsers(sub: Any) -> None:
     sub : argparse._SubParsersAction
         The subparsers of :func:`fshv.cli.main`.
     """
-    t = sub.add_parser("tune", help="robust gain tuning over Monte Carlo draws (needs fshv[tune])")
-    _controller_option(t, "--controller", "rise_dob")
-    t.add_argument("--trials", type=int, default=100)
-    t.add_argument("--out", default="tuned.json", help="the best gains (JSON, Gains.load)")
+    t = common.add_command(
+        sub, "tune", "robust gain tuning over Monte Carlo draws (needs fshv[tune])"
+    )
+    common.add_controller(t, "rise_dob")
+    common.add_trials(t)
+    common.add_out(t, "tuned.json", "the best gains (JSON, Gains.load)")
     t.add_argument(
         "--objective",
         action="append",
         default=None,
-        help="STAT:METRIC to minimise (default p95:koyama_cost); twice: a Pareto front",
+        metavar="STAT:METRIC",
+        help="to minimise (default: p95:koyama_cost); twice: a Pareto front",
     )
     t.add_argument(
         "--constraint",
         action="append",
         type=_key_value,
         default=[],
-        help="STAT:METRIC=MAX or separation=MIN (repeatable)",
+        metavar="STAT:METRIC=MAX",
+        help="STAT:METRIC=MAX or separation=MIN (repeatable; default: none)",
     )
     t.add_argument(
         "--gains",
         default=None,
-        help="comma-separated gains to search (from fshv.tuning import GAIN_BOUNDS)",
+        metavar="NAME,NAME,...",
+        help="comma-separated gains to search (default: the controller's, "
+        "from fshv.tuning import GAIN_BOUNDS)",
     )
     t.add_argument(
         "--sampler",
         default=None,
         choices=("cmaes", "nsga2", "tpe", "random"),
-        help="default cmaes (nsga2 for two objectives)",
+        help="the optimiser (default: cmaes, nsga2 for two objectives)",
     )
     t.add_argument(
-        "--state", default=None, help="state file: resumed if present, written every trial"
+        "--state",
+        default=None,
+        metavar="FILE",
+        help="state file: resumed if present, written every trial (default: none)",
     )
-    _draw_options(t, runs=64, course=60.0)
+    _draw_options(t, runs=64, course=60.0, per="trial")
     _sea_options(t)
-    c = sub.add_parser("compare", help="two controllers on the same draws: paired CIs and verdicts")
-    _controller_option(c, "--a", "rise_dob")
-    _controller_option(c, "--b", "state_feedback")
-    c.add_argument("--metrics", default=None, help="comma-separated (default: every directed one)")
-    c.add_argument("--n-boot", type=int, default=9999, help="bootstrap resamples")
-    _draw_options(c, runs=200, course=60.0)
-    _sea_options(c)
-    o = sub.add_parser("operability", help="fraction of runs meeting criteria per Hs and heading")
-    _controller_option(o, "--controller", "rise_dob")
-    o.add_argument("--hs", type=_floats, default=[0.5, 1.0, 1.5, 2.0, 2.5], help="m, e.g. 0.5,1,2")
+    cp = common.add_command(
+        sub, "compare", "two controllers on the same draws: paired CIs and verdicts"
+    )
+    common.add_controller(cp, "rise_dob", flag="--a")
+    common.add_controller(cp, "state_feedback", flag="--b")
+    cp.add_argument(
+        "--metrics",
+        default=None,
+        metavar="NAME,NAME,...",
+        help="comma-separated (default: every directed one)",
+    )
+    cp.add_argument("--n-boot", type=int, default=9999, metavar="N", help="bootstrap resamples")
+    _draw_options(cp, runs=200, course=60.0, per="controller")
+    _sea_options(cp)
+    o = common.add_command(
+        sub, "operability", "fraction of runs meeting criteria per Hs and heading"
+    )
+    common.add_controller(o, "rise_dob")
+    common.add_hs(o, [0.5, 1.0, 1.5, 2.0, 2.5], form="grid")
     o.add_argument(
         "--headings",
-        type=_floats,
+        type=common.cli_floats,
         default=[0, 45, 90, 135, 180, 225, 270, 315],
+        metavar="DEG,DEG,...",
         help="relative wave headings, deg (0 following, 90 starboard beam, 180 head)",
     )
     o.add_argument(
@@ -158,9 +120,10 @@ def add_parsers(sub: Any) -> None:
         action="append",
         type=_key_value,
         default=[],
-        help="METRIC=MAX (repeatable; default rms_roll_deg=2)",
+        metavar="METRIC=MAX",
+        help="repeatable (default: rms_roll_deg=2)",
     )
-    _draw_options(o, runs=16, course=0.0)
+    _draw_options(o, runs=16, course=0.0, per="grid cell")
 
 
 def _uncertainty(a: argparse.Namespace) -> Uncertainty:
@@ -247,7 +210,7 @@ def _compare(a: argparse.Namespace) -> int:
 
     metrics = None if a.metrics is None else [m.strip() for m in a.metrics.split(",")]
     t0 = time.perf_counter()
-    c = compare(
+    cmp = compare(
         a.a,
         a.b,
         a.runs,
@@ -265,9 +228,9 @@ def _compare(a: argparse.Namespace) -> int:
         f"fshv compare: {a.runs} common draws, {a.course:g} deg, {a.duration:g} s, seed {a.seed}, "
         f"in {time.perf_counter() - t0:.1f} s"
     )
-    print(c.table())
+    print(cmp.table())
     if a.plot:
-        c.plot(a.plot)
+        cmp.plot(a.plot)
         print(f"plot written to {a.plot}")
     return 0
 

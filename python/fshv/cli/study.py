@@ -9,6 +9,7 @@ import time
 from typing import Any, Dict, List, Optional
 
 from ..simulator import METRIC_NAMES
+from . import _common as common
 
 #: The tuning objective when ``koyama_cost`` is not a metric yet: p95 rms heading error,
 #: with :data:`FALLBACK_CONSTRAINTS` (heading error alone rewards flap-slamming gains).
@@ -57,27 +58,38 @@ def add_parser(sub: Any) -> None:
     sub : argparse._SubParsersAction
         The subparsers of :func:`fshv.cli.main`.
     """
-    s = sub.add_parser("study", help="documented studies: 'fair' (both controllers tuned alike)")
+    s = sub.add_parser(
+        "study",
+        help="documented studies: 'fair' (both controllers tuned alike)",
+        description="documented studies: 'fair' (both controllers tuned alike)",
+    )
     ss = s.add_subparsers(dest="study", required=True)
-    f = ss.add_parser(
+    f = common.add_command(
+        ss,
         "fair",
-        help="tune both controllers with the same budget, objective and draws, then compare "
+        "tune both controllers with the same budget, objective and draws, then compare "
         "the tuned pair on fresh draws (needs fshv[tune])",
     )
-    f.add_argument("--trials", type=int, default=100, help="trials per controller")
-    f.add_argument("--runs", type=int, default=64, help="runs per trial")
-    f.add_argument("--duration", type=float, default=60.0, help="simulated time per run, s")
-    f.add_argument("--course", type=float, default=60.0, help="course command, deg")
-    f.add_argument("--compare-runs", type=int, default=200, help="fresh draws of the comparison")
-    f.add_argument("--seed", type=int, default=0, help="tuning draws (fresh: seed + 1)")
+    common.add_trials(f, per="controller")
+    common.add_runs(f, 64, per="trial")
+    common.add_duration(f)
+    common.add_course(f)
+    f.add_argument(
+        "--compare-runs",
+        type=int,
+        default=200,
+        metavar="N",
+        help="fresh draws of the comparison",
+    )
+    common.add_seed(f, 0, of="tuning")
     f.add_argument(
         "--even-search",
         action="store_true",
         help="rise_dob also searches the fast gains the baseline searches (c1, c2, eps)",
     )
-    f.add_argument("--workers", type=int, default=None, help="threads (default: every CPU)")
-    f.add_argument("--out", default="fair.md", help="the markdown result")
-    f.add_argument("--no-progress", action="store_true", help="no progress bars")
+    common.add_workers(f)
+    common.add_out(f, "fair.md", "the markdown result")
+    common.add_no_progress(f)
 
 
 def fair_markdown(fs: Any, a: argparse.Namespace, objective: Any, constraints: Dict[str, float]):
