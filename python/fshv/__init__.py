@@ -22,6 +22,7 @@ from . import _compat, _core
 from .batch import MonteCarloResult, monte_carlo
 from .model import (
     DEFAULTS,
+    Estimator,
     FlapLimits,
     Gains,
     Sea,
@@ -33,7 +34,7 @@ from .model import (
     Vessel,
     WaveGeometry,
 )
-from .simulator import METRIC_NAMES, FastLog, Measured, Simulator, Trajectory
+from .simulator import METRIC_NAMES, Estimated, FastLog, Measured, Simulator, Trajectory
 from .stats import Comparison, Operability, compare, operability
 from .tuning import TuneResult, tune
 
@@ -76,11 +77,13 @@ __all__ = [
     "Gains",
     "FlapLimits",
     "Sensors",
+    "Estimator",
     "Sea",
     "Simulator",
     "Trajectory",
     "FastLog",
     "Measured",
+    "Estimated",
     "METRIC_NAMES",
     "monte_carlo",
     "MonteCarloResult",

@@ -28,6 +28,7 @@ __all__ = [
     "check_gains",
     "check_sea_distribution",
     "check_sensors",
+    "check_estimator",
     "check_servo",
     "check_uncertainty",
     "check_vessel",
@@ -102,6 +103,7 @@ class Simulator:
         fast_log: bool = False,
         seed: Optional[int] = None,
     ) -> Dict[str, Any]: ...
+    def estimator_design(self) -> Optional[Dict[str, Any]]: ...
 
 def slow_jacobian(
     vessel: Mapping[str, float], roll: float = 0.0, x2: Tuple[float, float] = ...
@@ -122,6 +124,7 @@ SETTLING_BAND_DEG: float
 def ticks(duration: float, slow_dt: float) -> int: ...
 def check_flap_limits(params: Mapping[str, Any]) -> None: ...
 def check_sensors(params: Mapping[str, Any]) -> None: ...
+def check_estimator(params: Mapping[str, Any]) -> None: ...
 
 #: The sensor channels of MODEL.md §13, slow ones first.
 SENSOR_CHANNELS: Tuple[str, ...]

@@ -11,6 +11,7 @@ from . import _core
 from ._util.checks import course_rad
 from .model.params import (
     DEFAULTS,
+    Estimator,
     FlapLimits,
     Gains,
     Sensors,
@@ -64,6 +65,26 @@ class FastLog:
         return f"FastLog(n={len(self)})"
 
 
+class Estimated:
+    """What the slow estimator handed the slow controller at each logged tick (MODEL.md
+    §17–18): ``roll``, ``yaw`` (rad), ``roll_rate``, ``yaw_rate`` (rad/s), ``b_p``, ``b_r``
+    (the wave accelerations, rad/s²), shape (n+1,); ``rejected`` (n+1, 4) bool, the
+    samples of [roll, yaw, roll_rate, yaw_rate] the correction left out (non-finite, or
+    beyond the gate)."""
+
+    __slots__ = ("roll", "yaw", "roll_rate", "yaw_rate", "b_p", "b_r", "rejected")
+
+    def __init__(self, d: Mapping[str, np.ndarray]) -> None:
+        for k in self.__slots__:
+            setattr(self, k, d[k])
+
+    def __len__(self) -> int:
+        return len(self.roll)
+
+    def __repr__(self) -> str:
+        return f"Estimated(n={len(self)}, rejected={int(self.rejected.sum())})"
+
+
 class Trajectory:
     """One run, one sample per slow tick k = 0..n (MODEL.md §9's logging rule).
 
@@ -72,8 +93,9 @@ class Trajectory:
     rudder/aileron: ``delta``, ``delta_cmd`` (rad), ``delta_rate`` (rad/s), ``u_c``,
     ``f2_hat`` (rad/s²); ``wave_moment`` columns roll/yaw (N·m). ``measured`` holds what
     the slow controller saw (:class:`Measured`: ``roll``, ``yaw``, ``roll_rate``,
-    ``yaw_rate``; the true states exactly without sensors). ``fast`` is the fast-rate
-    :class:`FastLog` when asked for. A run whose state went non-finite or rolled
+    ``yaw_rate``; the true states exactly without sensors). ``estimated`` is what the
+    slow estimator handed the slow controller (:class:`Estimated`), None without one.
+    ``fast`` is the fast-rate :class:`FastLog` when asked for. A run whose state went non-finite or rolled
     past 90° stops there: ``diverged`` is True, ``diverged_at`` its time (s), and the
     arrays hold the finite samples before it.
     """
@@ -84,6 +106,8 @@ class Trajectory:
                 setattr(self, k, d[k])
         self.measured = Measured(d)
         self.fast: Optional[FastLog] = FastLog(d["fast"]) if d["fast"] is not None else None
+        est = d.get("estimated")
+        self.estimated: Optional[Estimated] = Estimated(est) if est is not None else None
         self.diverged_at: Optional[float] = d["diverged_at"]
         self.diverged_reason: Optional[str] = d["diverged_reason"]
         self.course_deg = float(course_deg)
@@ -177,7 +201,7 @@ def _coerce(obj: Any, cls: type, name: str, default: bool = False) -> Any:
     )
 
 
-_PARAMETER_TYPES = (Vessel, Servo, WaveGeometry, Gains, FlapLimits, Sensors)
+_PARAMETER_TYPES = (Vessel, Servo, WaveGeometry, Gains, FlapLimits, Sensors, Estimator)
 
 
 def _plain(v: Any) -> Any:
@@ -201,7 +225,9 @@ class Simulator:
     are the simulated flaps' physical stops and rate limits (MODEL.md §12), which the
     controllers are not told of; ``sensors`` (:class:`~fshv.Sensors`) what the controllers
     measure instead of the states (MODEL.md §13). docs/realistic.md tells how the two
-    kinds of limits interplay. ``command_hold`` is how δ_cmd reaches the fast loop within a
+    kinds of limits interplay. ``estimator`` (:class:`~fshv.Estimator`) puts MODEL.md §17's
+    Kalman filter between the slow sensors and the slow controller, with §18's gating of
+    faulty samples. ``command_hold`` is how δ_cmd reaches the fast loop within a
     tick (MODEL.md §15): ``"zoh"`` (held, §9; the default) or ``"ramp"`` (from the previous
     tick's command to this tick's at the last substep, which removes most of the u_c
     spikes the hold causes); the logged ``delta_cmd`` and ``u_c`` are unchanged by it.
@@ -230,6 +256,7 @@ class Simulator:
         plant_limits: Optional[FlapLimits] = None,
         sensors: Optional[Sensors] = None,
         command_hold: str = _SIM["command_hold"],
+        estimator: Optional[Estimator] = None,
     ) -> None:
         fields = {
             "vessel": _coerce(vessel, Vessel, "vessel", default=True),
@@ -250,6 +277,7 @@ class Simulator:
             "plant_limits": _coerce(plant_limits, FlapLimits, "plant_limits"),
             "sensors": _coerce(sensors, Sensors, "sensors"),
             "command_hold": command_hold,
+            "estimator": _coerce(estimator, Estimator, "estimator"),
         }
         # the binding checks the types and values, once
         core = _core.Simulator({k: _plain(v) for k, v in fields.items()})
@@ -380,7 +408,7 @@ class Simulator:
             extra.append("plant_vessel=…")
         if self.plant_servo is not None and self.plant_servo != self.servo:
             extra.append("plant_servo=…")
-        for name in ("reference_r_max", "reference_a_max", "plant_limits", "sensors"):
+        for name in ("reference_r_max", "reference_a_max", "plant_limits", "sensors", "estimator"):
             if getattr(self, name) is not None:
                 extra.append(f"{name}=…")
         if self.command_hold != _SIM["command_hold"]:
@@ -402,8 +430,9 @@ class Simulator:
         return {k: v for k, v in self.__dict__.items() if k != "_core"}
 
     def __setstate__(self, state: Dict[str, Any]) -> None:
+        state.setdefault("estimator", None)  # pickled before the estimator existed
         self.__dict__.update(state)
         object.__setattr__(self, "_core", _core.Simulator(self.config()))
 
 
-__all__ = ["Simulator", "Trajectory", "FastLog", "Measured", "METRIC_NAMES"]
+__all__ = ["Simulator", "Trajectory", "FastLog", "Measured", "Estimated", "METRIC_NAMES"]

@@ -21,7 +21,11 @@
 //!   in the ship-autopilot literature, e.g. Fossen, *Handbook of Marine Craft
 //!   Hydrodynamics and Motion Control*, ch. 12); `rms_u_c_fast_r`/`_a` (rms u_c over
 //!   *every* fast substep: the control energy of the paper's claim 4b, which `rms_u_c_r`
-//!   from each tick's first u_c overstates under a zero-order hold, MODEL.md §15).
+//!   from each tick's first u_c overstates under a zero-order hold, MODEL.md §15);
+//! - the faults' counts of MODEL.md §18, last: `held_ticks_slow` (ticks whose faulty
+//!   sample the slow controller refused, holding its last δ_cmd; without an estimator)
+//!   and `rejected_roll`/`_yaw`/`_roll_rate`/`_yaw_rate` (samples the slow estimator left
+//!   out, non-finite or gated); 0 when there is nothing to count.
 
 use crate::plant::flap_limits::{LimitMetrics, LIMIT_METRIC_NAMES};
 
@@ -49,7 +53,7 @@ pub const KOYAMA_ROLL_WEIGHT: f64 = 0.0;
 
 /// Names of the metrics, in [`Metrics::to_array`] order ([`LIMIT_METRIC_NAMES`] from the
 /// 13th, then the seakeeping and autopilot measures).
-pub const METRIC_NAMES: [&str; 30] = [
+pub const METRIC_NAMES: [&str; 35] = [
     "rms_heading_error_deg",
     "max_heading_error_deg",
     "rms_roll_deg",
@@ -80,6 +84,11 @@ pub const METRIC_NAMES: [&str; 30] = [
     "koyama_cost",
     "rms_u_c_fast_r",
     "rms_u_c_fast_a",
+    "held_ticks_slow",
+    "rejected_roll",
+    "rejected_yaw",
+    "rejected_roll_rate",
+    "rejected_yaw_rate",
 ];
 
 /// The metrics of one run.
@@ -127,11 +136,16 @@ pub struct Metrics {
     pub koyama_cost: f64,
     /// rms u_c of each surface over every fast substep (the engine fills them in).
     pub rms_u_c_fast: [f64; 2],
+    /// Ticks whose faulty sample the slow controller refused (MODEL.md §18; the engine
+    /// fills it in).
+    pub held_ticks_slow: f64,
+    /// Samples of [φ, ψ, p, r] the slow estimator left out (§18; the engine fills them in).
+    pub rejected: [f64; 4],
 }
 
 impl Metrics {
     /// Values in [`METRIC_NAMES`] order.
-    pub fn to_array(&self) -> [f64; 30] {
+    pub fn to_array(&self) -> [f64; 35] {
         let l = self.limits.to_array();
         [
             self.rms_heading_error_deg,
@@ -164,6 +178,11 @@ impl Metrics {
             self.koyama_cost,
             self.rms_u_c_fast[0],
             self.rms_u_c_fast[1],
+            self.held_ticks_slow,
+            self.rejected[0],
+            self.rejected[1],
+            self.rejected[2],
+            self.rejected[3],
         ]
     }
 }
@@ -306,6 +325,8 @@ impl MetricsAcc {
                 max_roll_turn_deg: f64::NAN,
                 koyama_cost: f64::NAN,
                 rms_u_c_fast: [f64::NAN; 2],
+                held_ticks_slow: 0.0,
+                rejected: [0.0; 4],
             };
         }
         let n = self.n as f64;
@@ -335,6 +356,8 @@ impl MetricsAcc {
             max_roll_turn_deg: self.max_roll_turn,
             koyama_cost: self.sum_koyama / n,
             rms_u_c_fast: [0.0; 2], // the engine's substeps fill them in
+            held_ticks_slow: 0.0,   // the engine fills it in
+            rejected: [0.0; 4],     // the engine fills them in
         }
     }
 }

@@ -36,3 +36,16 @@ pub fn wrap_pi<T: Real>(x: T) -> T {
     let two_pi = T::two_pi();
     x - two_pi * ((x + T::pi()) / two_pi).floor()
 }
+
+/// How many periods `dt` fit in `x` (both > 0): ⌈x / dt⌉, but within 1e-9 of a whole
+/// number that number, so that a time given in round seconds (10 s at T_s = 0.01 s)
+/// lands on its tick whatever the division's rounding.
+pub fn whole_periods(x: f64, dt: f64) -> usize {
+    let q = x / dt;
+    let r = q.round();
+    if (q - r).abs() <= 1e-9 * r.max(1.0) {
+        r as usize
+    } else {
+        q.ceil() as usize
+    }
+}

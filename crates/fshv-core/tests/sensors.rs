@@ -40,7 +40,7 @@ fn noise_has_the_set_mean_and_sigma() {
     // both must hold within 5 standard errors
     let n = 10_000;
     let (sigma, bias) = (0.02, -0.005);
-    let mut s = Sensors::new(&spec_with(sigma, bias), 7).unwrap();
+    let mut s = Sensors::new(&spec_with(sigma, bias), 7, 0.01).unwrap();
     for fast in [false, true] {
         let (mut sum, mut sum2) = ([0.0; 4], [0.0; 4]);
         for k in 0..n {
@@ -70,7 +70,7 @@ fn quantised_values_lie_on_the_grid() {
     let q = 0.05 * DEG;
     let mut spec = spec_with(0.3 * DEG, 0.01);
     spec.quantum = [Some(q); 8];
-    let mut s = Sensors::new(&spec, 3).unwrap();
+    let mut s = Sensors::new(&spec, 3, 0.01).unwrap();
     for k in 0..2000 {
         for y in s.slow(truth(k)).into_iter().chain(s.fast(truth(k))) {
             let steps = (y / q).round();
@@ -82,7 +82,7 @@ fn quantised_values_lie_on_the_grid() {
     let mut spec = SensorSpec::NONE;
     spec.quantum = [Some(0.5); 8];
     spec.bias = [Some(0.25); 8];
-    let mut s = Sensors::new(&spec, 0).unwrap();
+    let mut s = Sensors::new(&spec, 0, 0.01).unwrap();
     assert_eq!(s.slow([0.0, -0.5, 0.5, 1.0]), [0.5, -0.5, 1.0, 1.5]);
 }
 
@@ -92,16 +92,16 @@ fn a_delay_is_an_exact_shift() {
         // without noise: sample n reads the true value of sample max(n − d, 0)
         let mut spec = SensorSpec::NONE;
         spec.delay = [Some(d); 8];
-        let mut s = Sensors::new(&spec, 1).unwrap();
+        let mut s = Sensors::new(&spec, 1, 0.01).unwrap();
         for k in 0..200 {
             assert_eq!(s.slow(truth(k)), truth(k.saturating_sub(d)));
             assert_eq!(s.fast(truth(k + 5)), truth(k.saturating_sub(d) + 5));
         }
         // with noise: delaying the input is the same as delaying the channel
         let mut spec = spec_with(0.01, 0.002);
-        let mut shifted = Sensors::new(&spec, 9).unwrap();
+        let mut shifted = Sensors::new(&spec, 9, 0.01).unwrap();
         spec.delay = [Some(d); 8];
-        let mut delayed = Sensors::new(&spec, 9).unwrap();
+        let mut delayed = Sensors::new(&spec, 9, 0.01).unwrap();
         for k in 0..200 {
             assert_eq!(
                 delayed.slow(truth(k)),
@@ -117,7 +117,10 @@ fn one_channel_sigma_leaves_the_others_bit_identical() {
     let mut b = a;
     b.noise[1] = Some(0.0); // yaw
     b.noise[6] = Some(0.5); // delta_rate_r
-    let (mut sa, mut sb) = (Sensors::new(&a, 5).unwrap(), Sensors::new(&b, 5).unwrap());
+    let (mut sa, mut sb) = (
+        Sensors::new(&a, 5, 0.01).unwrap(),
+        Sensors::new(&b, 5, 0.01).unwrap(),
+    );
     for k in 0..500 {
         let (ya, yb) = (sa.slow(truth(k)), sb.slow(truth(k)));
         let (za, zb) = (sa.fast(truth(k)), sb.fast(truth(k)));
@@ -136,7 +139,7 @@ fn one_channel_sigma_leaves_the_others_bit_identical() {
 fn the_seed_alone_decides_and_the_streams_are_independent() {
     let spec = SensorSpec::TYPICAL;
     let run = |seed: u64, fast_per_slow: usize| -> Vec<[f64; 4]> {
-        let mut s = Sensors::new(&spec, seed).unwrap();
+        let mut s = Sensors::new(&spec, seed, 0.01).unwrap();
         let mut out = Vec::new();
         for k in 0..300 {
             out.push(s.slow(truth(k)));
@@ -153,7 +156,7 @@ fn the_seed_alone_decides_and_the_streams_are_independent() {
     assert_eq!(a, run(11, 0));
     assert_eq!(a, run(11, 37));
     // and reset replays the run
-    let mut s = Sensors::new(&spec, 4).unwrap();
+    let mut s = Sensors::new(&spec, 4, 0.01).unwrap();
     let first: Vec<_> = (0..50)
         .map(|k| (s.slow(truth(k)), s.fast(truth(k))))
         .collect();
@@ -166,7 +169,7 @@ fn the_seed_alone_decides_and_the_streams_are_independent() {
 
 #[test]
 fn the_streams_are_the_documented_ones() {
-    let mut s = Sensors::new(&spec_with(1.0, 0.0), 21).unwrap();
+    let mut s = Sensors::new(&spec_with(1.0, 0.0), 21, 0.01).unwrap();
     let mut rng = ChaCha8Rng::seed_from_u64(21);
     rng.set_stream(SLOW_STREAM);
     let z: Vec<f64> = (0..4).map(|_| std_normal(&mut rng)).collect();
@@ -184,7 +187,7 @@ fn neutral_specs_are_the_identity() {
     assert!(SensorSpec::NONE.is_identity());
     assert!(spec_with(0.0, 0.0).is_identity());
     assert!(!SensorSpec::TYPICAL.is_identity());
-    let mut s = Sensors::new(&spec_with(0.0, 0.0), 0).unwrap();
+    let mut s = Sensors::new(&spec_with(0.0, 0.0), 0, 0.01).unwrap();
     let x = [-0.0, 1e-300, f64::NAN, -2.5];
     let y = s.slow(x);
     assert_eq!(y.map(f64::to_bits), x.map(f64::to_bits));
@@ -194,12 +197,12 @@ fn neutral_specs_are_the_identity() {
         let mut only_slow = spec;
         only_slow.noise[N_SLOW..].fill(None);
         only_slow.quantum[N_SLOW..].fill(None);
-        let mut s = Sensors::new(&only_slow, 2).unwrap();
+        let mut s = Sensors::new(&only_slow, 2, 0.01).unwrap();
         assert_eq!(s.slow(x4) == x4, slow_exact);
         assert_eq!(s.fast(x4).map(f64::to_bits), x4.map(f64::to_bits));
     }
     // a NaN state stays NaN through every stage
-    let y = Sensors::new(&SensorSpec::TYPICAL, 0).unwrap().fast(x);
+    let y = Sensors::new(&SensorSpec::TYPICAL, 0, 0.01).unwrap().fast(x);
     assert!(y[2].is_nan());
 }
 
@@ -225,7 +228,7 @@ fn typical_preset_and_validation() {
     let mut bad = SensorSpec::NONE;
     bad.quantum[4] = Some(0.0);
     assert!(matches!(
-        Sensors::new(&bad, 0),
+        Sensors::new(&bad, 0, 0.01),
         Err(Error::Invalid {
             field: "quantum.delta_r",
             ..

@@ -60,6 +60,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("SETTLING_BAND_DEG", fshv_core::metrics::SETTLING_BAND_DEG)?;
     m.add_function(wrap_pyfunction!(realistic::check_flap_limits, m)?)?;
     m.add_function(wrap_pyfunction!(realistic::check_sensors, m)?)?;
+    m.add_function(wrap_pyfunction!(realistic::check_estimator, m)?)?;
     m.add(
         "SENSOR_CHANNELS",
         PyTuple::new(m.py(), fshv_core::plant::sensors::CHANNELS)?,

@@ -90,6 +90,9 @@ pub(crate) fn config_of(d: &Bound<'_, PyDict>) -> PyResult<SimConfig> {
     if let Some(v) = d.get_item("command_hold")? {
         c.command_hold = named(&v, "command_hold", &HoldKind::NAMES)?;
     }
+    if let Some(v) = get(d, "estimator")? {
+        c.estimator = Some(crate::realistic::estimator_of(&v)?);
+    }
     Ok(c)
 }
 
@@ -152,6 +155,10 @@ pub(crate) fn defaults(py: Python<'_>) -> PyResult<Bound<'_, PyDict>> {
     d.set_item(
         "sensors_typical",
         sensors_dict(py, &fshv_core::plant::sensors::SensorSpec::TYPICAL)?,
+    )?;
+    d.set_item(
+        "estimator_typical",
+        struct_dict(py, &fshv_core::sim::EstimatorConfig::TYPICAL)?,
     )?;
     let turn = fshv_core::control::TurnLimits::TYPICAL;
     let t = PyDict::new(py);

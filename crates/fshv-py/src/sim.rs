@@ -63,7 +63,31 @@ pub(crate) fn log_to_dict<'py>(py: Python<'py>, mut log: Log) -> PyResult<Bound<
         }
         None => d.set_item("fast", py.None())?,
     }
+    match log.estimated.take() {
+        Some(e) => {
+            let ed = PyDict::new(py);
+            for (i, name) in ["roll", "yaw", "roll_rate", "yaw_rate", "b_p", "b_r"]
+                .iter()
+                .enumerate()
+            {
+                ed.set_item(name, PyArray1::from_iter(py, e.x.iter().map(|x| x[i])))?;
+            }
+            let n = e.rejected.len();
+            let rejected = Array2::from_shape_fn((n, 4), |(k, c)| e.rejected[k][c]);
+            ed.set_item("rejected", PyArray2::from_owned_array(py, rejected))?;
+            d.set_item("estimated", ed)?;
+        }
+        None => d.set_item("estimated", py.None())?,
+    }
     Ok(d)
+}
+
+/// A matrix as a numpy array of its shape.
+fn matrix<'py, const R: usize, const C: usize>(
+    py: Python<'py>,
+    m: &nalgebra::SMatrix<f64, R, C>,
+) -> Bound<'py, PyArray2<f64>> {
+    PyArray2::from_owned_array(py, Array2::from_shape_fn((R, C), |(i, j)| m[(i, j)]))
 }
 
 /// The validated closed loop. Immutable and thread-safe: runs release the GIL.
@@ -125,6 +149,29 @@ impl PySimulator {
     #[getter]
     fn controller(&self) -> &'static str {
         self.sim.config().controller.name()
+    }
+
+    /// The slow estimator's design (MODEL.md §17) as the core computed it: `a_d`, `q_d`
+    /// (6×6), `r` (4×4), `p_inf` (the prior DARE solution, 6×6) and `l_inf`, the
+    /// steady-state gain P∞Hᵀ(HP∞Hᵀ + R)⁻¹ (6×4); None without an estimator.
+    fn estimator_design<'py>(&self, py: Python<'py>) -> PyResult<Option<Bound<'py, PyDict>>> {
+        let Some((par, m)) = self.sim.estimator() else {
+            return Ok(None);
+        };
+        let est =
+            fshv_core::control::SlowEstimator::from_matrices(par, self.sim.config().vessel, m)
+                .map_err(value_error)?;
+        let d = PyDict::new(py);
+        d.set_item("a_d", matrix(py, &m.a_d))?;
+        d.set_item("q_d", matrix(py, &m.q_d))?;
+        d.set_item("r", matrix(py, &m.r))?;
+        d.set_item("p_inf", matrix(py, &m.p_inf))?;
+        d.set_item(
+            "l_inf",
+            matrix(py, &est.steady_gain().map_err(value_error)?),
+        )?;
+        d.set_item("delay", par.delay)?;
+        Ok(Some(d))
     }
 }
 

@@ -2,8 +2,9 @@
 
 - the parameter objects of MODEL.md §2–3 (:class:`Vessel`, :class:`Servo`), the wave
   geometry of §8 (:class:`WaveGeometry`), the gains of §4–6 and §10 (:class:`Gains`), the
-  plant's flap limits of §12 (:class:`FlapLimits`) and sensors of §13 (:class:`Sensors`),
-  with the Rust core's defaults (:data:`DEFAULTS`);
+  plant's flap limits of §12 (:class:`FlapLimits`), sensors of §13 with the faults of
+  §18 (:class:`Sensors`) and the slow estimator of §17 (:class:`Estimator`), with the Rust
+  core's defaults (:data:`DEFAULTS`);
 - the seas of §8 and §14 (:class:`Sea`);
 - the draw distributions of a Monte Carlo batch (:class:`SeaDistribution`,
   :class:`SwellDistribution`, :class:`Uncertainty`);
@@ -14,17 +15,9 @@ This layer imports nothing else of fshv but the compiled core.
 
 from . import presets
 from .distributions import SERVO_FIELDS, SeaDistribution, SwellDistribution, Uncertainty
-from .params import (
-    DEFAULTS,
-    SENSOR_CHANNELS,
-    FlapLimits,
-    Gains,
-    Sensors,
-    Servo,
-    Vessel,
-    WaveGeometry,
-)
+from .params import DEFAULTS, Estimator, FlapLimits, Gains, Servo, Vessel, WaveGeometry
 from .sea import Sea
+from .sensors import SENSOR_CHANNELS, Sensors
 
 __all__ = [
     "Vessel",
@@ -33,6 +26,7 @@ __all__ = [
     "Gains",
     "FlapLimits",
     "Sensors",
+    "Estimator",
     "SENSOR_CHANNELS",
     "DEFAULTS",
     "Sea",

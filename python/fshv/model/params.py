@@ -8,12 +8,8 @@ SI units throughout (m, s, kg, rad, N·m).
 from __future__ import annotations
 
 import dataclasses
-import numbers
-import types
 from dataclasses import dataclass
 from typing import Any, Dict, Mapping, Optional, Tuple
-
-import numpy as np
 
 from .. import _core
 from .._util.checks import is_real, real
@@ -21,6 +17,7 @@ from .._util.checks import is_real, real
 #: Every default of the Rust core, by group (``simulator``, ``gains``, ``vessel``, ``servo``,
 #: the typical presets...): the single source Python reads its defaults from.
 DEFAULTS: Dict[str, Any] = _core.defaults()
+_EST = DEFAULTS["estimator_typical"]
 _V = DEFAULTS["vessel"]
 _S = DEFAULTS["servo"]
 _W = DEFAULTS["wave_geometry"]
@@ -340,132 +337,53 @@ class FlapLimits(_Params):
         return cls(**DEFAULTS["flap_limits_typical"])
 
 
-#: The sensor channels (MODEL.md §13), slow ones first: the keys of :class:`Sensors`' dicts.
-SENSOR_CHANNELS: Tuple[str, ...] = tuple(_core.SENSOR_CHANNELS)
-_SENSOR_KINDS = ("noise", "bias", "quantum", "delay")
-
-
-def _channel_dict(kind: str, value: Any) -> "types.MappingProxyType[str, Any]":
-    """A read-only ``{channel: value}`` from a mapping (None: empty), values converted."""
-    if value is None:
-        value = {}
-    if not isinstance(value, Mapping):
-        raise TypeError(
-            f"sensors.{kind} must be a dict {{channel: value}}, got {type(value).__name__}"
-        )
-    out: Dict[str, Any] = {}
-    for ch, v in value.items():
-        if ch not in SENSOR_CHANNELS:
-            raise ValueError(
-                f"unknown sensors.{kind} channel {ch!r}; known: {', '.join(SENSOR_CHANNELS)}"
-            )
-        name = f"sensors.{kind}.{ch}"
-        if kind == "delay":
-            if isinstance(v, (bool, np.bool_)) or not isinstance(v, numbers.Integral):
-                raise TypeError(f"{name} must be an integer number of samples, got {v!r}")
-            if v < 0:
-                raise ValueError(f"invalid {name} = {v}: must be an integer >= 0 (samples)")
-            out[ch] = int(v)
-        else:
-            out[ch] = real(name, v)
-    return types.MappingProxyType(out)
-
-
-@dataclass(frozen=True, eq=True)
-class Sensors:
-    """What the controllers measure instead of the states (MODEL.md §13): per channel —
-    slow ``roll``, ``yaw`` (rad), ``roll_rate``, ``yaw_rate`` (rad/s), sampled every slow
-    tick; fast ``delta_r``, ``delta_a`` (rad), ``delta_rate_r``, ``delta_rate_a`` (rad/s),
-    sampled every servo substep — a white Gaussian ``noise`` σ, a constant ``bias``, a
-    quantisation step ``quantum`` and an integer ``delay`` in that channel's own samples.
-    Each is a dict ``{channel: value}``; a channel not given is exact. The measurement is
-    true value → delay → + bias + noise → quantise. The noise of a run is keyed by the
-    ``seed`` of :meth:`Simulator.run` (in a batch: a per-run noise seed); it never changes
-    the sea. The sensor model is the simulator's: the controllers are unchanged.
+@dataclass(frozen=True)
+class Estimator(_Params):
+    """The slow estimator between the sensors and the slow controller (MODEL.md §17–18):
+    a six-state Kalman filter of [φ, ψ, p, r, b_p, b_r] at T_s, b the wave accelerations
+    the nominal model lacks (first-order Gauss–Markov with time constant ``tau_b``, s, and
+    standard deviations ``sigma_b`` = (σ_bp, σ_br), rad/s²); a sample whose normalised
+    innovation ν²/(P⁻ + R) exceeds ``gate`` is left out (χ²₁ at 99.9 % by default;
+    ``math.inf`` turns gating off). Its R and delay come from the simulator's
+    :class:`Sensors` (the four slow delays must be equal, at most 16 ticks), its model
+    from the controllers' nominal vessel. Use it as ``Simulator(estimator=...)``.
 
     Examples
     --------
-    >>> s = Sensors(noise={"roll": 1e-3}, delay={"yaw": 2})
-    >>> s
-    Sensors(noise={'roll': 0.001}, delay={'yaw': 2})
-    >>> s.replace(delay={}) == Sensors(noise={"roll": 1e-3})
-    True
-    >>> Sensors(noise={"roll": -1.0})  # doctest: +ELLIPSIS
+    >>> Estimator.typical()
+    Estimator(tau_b=1.0, sigma_b=(0.085, 0.011), gate=10.83)
+    >>> Estimator(tau_b=0.0)  # doctest: +ELLIPSIS
     Traceback (most recent call last):
     ...
-    ValueError: invalid sensors.noise.roll = -1: must be finite and >= 0 (SI units)
+    ValueError: invalid estimator.tau_b = 0: ...
     """
 
-    noise: Mapping[str, float] = dataclasses.field(default_factory=dict)
-    bias: Mapping[str, float] = dataclasses.field(default_factory=dict)
-    quantum: Mapping[str, float] = dataclasses.field(default_factory=dict)
-    delay: Mapping[str, int] = dataclasses.field(default_factory=dict)
+    tau_b: float = _EST["tau_b"]
+    sigma_b: Pair = tuple(_EST["sigma_b"])  # type: ignore[assignment]
+    gate: float = _EST["gate"]
 
-    def __post_init__(self) -> None:
-        for kind in _SENSOR_KINDS:
-            object.__setattr__(self, kind, _channel_dict(kind, getattr(self, kind)))
-        _core.check_sensors(self.to_dict())
+    _prefix = "estimator"
+    _pairs = ("sigma_b",)
 
-    @classmethod
-    def _of(cls, fields: Mapping[str, Any], scope: str = "sensors") -> "Sensors":
-        unknown = sorted(set(fields) - set(_SENSOR_KINDS))
-        if unknown:
-            raise TypeError(f"unknown {scope} field(s) {', '.join(map(repr, unknown))}")
-        return cls(**fields)
+    def _check(self, scope: str) -> None:
+        _core.check_estimator(self.to_dict())
 
     @classmethod
-    def typical(cls) -> "Sensors":
-        """MODEL.md §13's [assumed] typical sensors (from the Rust core's
-        ``SensorSpec::TYPICAL``): σ = 0.05° on roll and yaw, 0.1°/s on the rates, 0.5°/s
-        on the flap rates, 0.05° flap encoders, no bias, a delay of one tick on every slow
-        channel.
+    def typical(cls) -> "Estimator":
+        """MODEL.md §17–18's [assumed] estimator: τ_b = 1 s, σ_b = (0.085, 0.011) rad/s²
+        (the std of M⁻¹τ_w in the paper's Hs 1.5 m sea), gate 10.83 (from the Rust core's
+        ``EstimatorConfig::TYPICAL``).
 
         Returns
         -------
-        Sensors
-            The typical sensors.
+        Estimator
+            The typical estimator.
         """
-        return cls(**DEFAULTS["sensors_typical"])
-
-    def replace(self, **changes: Any) -> "Sensors":
-        """A copy with some of ``noise``, ``bias``, ``quantum``, ``delay`` replaced.
-
-        Parameters
-        ----------
-        **changes
-            The dicts to replace, whole.
-
-        Returns
-        -------
-        Sensors
-            The new sensors (validated again).
-
-        Raises
-        ------
-        ValueError, TypeError
-            When a value is invalid (naming the field and the value), or a name unknown.
-        """
-        return dataclasses.replace(self, **changes)
-
-    def to_dict(self) -> Dict[str, Dict[str, Any]]:
-        """The four dicts as plain dicts (what the Rust core takes)."""
-        return {kind: dict(getattr(self, kind)) for kind in _SENSOR_KINDS}
-
-    def __repr__(self) -> str:
-        parts = [f"{k}={dict(getattr(self, k))!r}" for k in _SENSOR_KINDS if getattr(self, k)]
-        return f"Sensors({', '.join(parts)})"
-
-    def __hash__(self) -> int:
-        return hash(tuple(tuple(sorted(getattr(self, k).items())) for k in _SENSOR_KINDS))
-
-    def __reduce__(self) -> Any:
-        return (_sensors_from_dict, (self.to_dict(),))
+        return cls(**_EST)
 
 
-def _sensors_from_dict(d: Mapping[str, Any]) -> Sensors:
-    """Unpickles :class:`Sensors` (a read-only mapping does not pickle; its dict does)."""
-    return Sensors(**d)
-
+# Sensors lived here up to 0.1 (pickles name its loader fshv.params._sensors_from_dict)
+from .sensors import SENSOR_CHANNELS, Sensors, _sensors_from_dict  # noqa: E402, F401
 
 __all__ = [
     "Vessel",
@@ -473,7 +391,6 @@ __all__ = [
     "WaveGeometry",
     "Gains",
     "FlapLimits",
-    "Sensors",
-    "SENSOR_CHANNELS",
+    "Estimator",
     "DEFAULTS",
 ]

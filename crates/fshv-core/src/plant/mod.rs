@@ -6,12 +6,16 @@
 //! - [`flap_limits`] (`no_std`, heap-free): the servo's deflection stops and rate
 //!   limits, projected after every substep, and their per-run counts (MODEL.md §12);
 //! - [`sensors`] (std): bias, noise, quantisation and delay of the measurements
-//!   (MODEL.md §13).
+//!   (MODEL.md §13);
+//! - [`faults`] (std): dropouts, stuck sensors and spikes of the slow channels (MODEL.md §18),
+//!   applied by the sensor model after its chain.
 //!
 //! The plant stepped through MODEL.md §9's scheme, [`sim::Plant`](crate::sim::Plant),
 //! stays in [`sim`](crate::sim): it is made from a `Simulator` and its `RunOptions`, and
 //! its state (the tick, the substep, the stages computed ahead) is the multi-rate
 //! scheme's, so here it would import the layer above.
+#[cfg(feature = "std")]
+pub mod faults;
 pub mod flap_limits;
 #[cfg(feature = "std")]
 pub mod sensors;

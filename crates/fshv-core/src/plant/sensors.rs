@@ -24,6 +24,7 @@
 //! value: a channel whose σ is zero advances its stream by the two uniforms without the
 //! transform, and a group (slow or fast) whose channels are all neutral draws nothing,
 //! its stream being read by nothing else.
+use super::faults::{FaultLine, FaultList};
 use crate::control::EstimatorParams;
 use crate::error::{check, Result};
 use rand::{RngExt, SeedableRng};
@@ -77,6 +78,8 @@ pub struct SensorSpec {
     pub quantum: [Option<f64>; 8],
     /// Delay d_c in the channel's own samples (slow: ticks; fast: substeps).
     pub delay: [Option<usize>; 8],
+    /// Faults of the slow channels after the chain above (MODEL.md §18; none by default).
+    pub faults: FaultList,
 }
 
 impl SensorSpec {
@@ -86,6 +89,7 @@ impl SensorSpec {
         bias: [None; 8],
         quantum: [None; 8],
         delay: [None; 8],
+        faults: FaultList::NONE,
     };
 
     /// MODEL.md §13's \[assumed\] "typical" sensors: σ_φ = σ_ψ = 0.05°, σ_p = σ_r =
@@ -114,6 +118,7 @@ impl SensorSpec {
             None,
         ],
         delay: [Some(1), Some(1), Some(1), Some(1), None, None, None, None],
+        faults: FaultList::NONE,
     };
 
     /// Index of a channel by its name in [`CHANNELS`] (for dicts keyed by channel).
@@ -148,14 +153,14 @@ impl SensorSpec {
                 )?;
             }
         }
-        Ok(())
+        self.faults.validate()
     }
 
     /// Every channel neutral (σ, b absent or 0, no quantum, delay absent or 0): the
     /// measurements are the states exactly, and the simulator may skip the model (no
     /// [`Sensors`], no random numbers drawn).
     pub fn is_identity(&self) -> bool {
-        (0..8).all(|c| self.is_neutral(c))
+        (0..8).all(|c| self.is_neutral(c)) && self.faults.is_empty()
     }
 
     /// Channel c measures its state bit for bit.
@@ -185,6 +190,8 @@ pub struct Sensors {
     /// Every channel of the group (slow, fast) is neutral: its stream, which nothing
     /// else reads, need not be drawn.
     neutral: [bool; 2],
+    /// The slow channels' faults in ticks (MODEL.md §18), None without any.
+    faults: Option<FaultLine>,
 }
 
 /// A standard normal from two uniforms (Box–Muller, cosine branch).
@@ -209,8 +216,9 @@ fn stream(seed: u64, stream: u64) -> ChaCha8Rng {
 }
 
 impl Sensors {
-    /// The sensors of `spec` (validated) for a run whose noise is keyed by `noise_seed`.
-    pub fn new(spec: &SensorSpec, noise_seed: u64) -> Result<Self> {
+    /// The sensors of `spec` (validated) for a run whose noise is keyed by `noise_seed`,
+    /// sampled every `slow_dt` s at the slow rate (the faults' windows are in s).
+    pub fn new(spec: &SensorSpec, noise_seed: u64, slow_dt: f64) -> Result<Self> {
         spec.validate()?;
         let mut start = [0; 8];
         let mut len = 0;
@@ -230,6 +238,7 @@ impl Sensors {
                 (0..N_SLOW).all(|c| spec.is_neutral(c)),
                 (N_SLOW..8).all(|c| spec.is_neutral(c)),
             ],
+            faults: (!spec.faults.is_empty()).then(|| FaultLine::new(&spec.faults, slow_dt)),
         })
     }
 
@@ -238,6 +247,9 @@ impl Sensors {
         self.slow_rng = stream(noise_seed, SLOW_STREAM);
         self.fast_rng = stream(noise_seed, FAST_STREAM);
         self.n = [0; 2];
+        if let Some(f) = self.faults.as_mut() {
+            f.reset();
+        }
     }
 
     /// The configuration.
@@ -245,10 +257,16 @@ impl Sensors {
         &self.spec
     }
 
-    /// Measures the slow states at a slow tick: `true_y` = [φ, ψ, p, r] → measured.
+    /// Measures the slow states at a slow tick: `true_y` = [φ, ψ, p, r] → measured, a
+    /// faulty channel's sample as its fault makes it (MODEL.md §18: NaN for a dropout).
     #[inline]
     pub fn slow(&mut self, true_y: [f64; 4]) -> [f64; 4] {
-        self.sample(0, true_y)
+        let k = self.n[0];
+        let mut y = self.sample(0, true_y);
+        if let Some(f) = self.faults.as_mut() {
+            f.apply(k, &mut y);
+        }
+        y
     }
 
     /// Measures the servo states at a substep: `true_z` = [δ_R, δ_A, δ̇_R, δ̇_A] → measured.

@@ -1,7 +1,7 @@
 //! What defines a closed loop and a run (MODEL.md §9, §10): the configuration, the
 //! options of one run, the servo disturbance d2 of eq. (11), and the caps that bound a
 //! run's time and memory.
-use crate::control::{Gains, HoldKind};
+use crate::control::{EstimatorParams, Gains, HoldKind};
 use crate::error::{check, Result};
 use crate::model::{Servo, Vessel};
 use crate::plant::flap_limits::FlapLimits;
@@ -104,12 +104,56 @@ pub struct SimConfig {
     /// How δ_cmd reaches the fast loop within a tick (MODEL.md §15; zero-order hold by
     /// default).
     pub command_hold: HoldKind,
+    /// The slow estimator between the sensors and the slow controller (MODEL.md §17–18;
+    /// none by default: the slow controller sees the measurements).
+    pub estimator: Option<EstimatorConfig>,
 }
+
+/// The slow estimator's own settings (MODEL.md §17–18); its R and delay come from the
+/// slow sensors, its T_s and nominal vessel from the configuration.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct EstimatorConfig {
+    /// τ_b of the Gauss–Markov wave accelerations, s.
+    pub tau_b: f64,
+    /// σ_b = (σ_bp, σ_br), their standard deviations, rad/s².
+    pub sigma_b: [f64; 2],
+    /// §18's gate on ν_i² / (P⁻_ii + R_ii) (∞: no gating).
+    pub gate: f64,
+}
+
+impl EstimatorConfig {
+    /// MODEL.md §17–18's \[assumed\] defaults: τ_b = 1 s, σ_b = (0.085, 0.011) rad/s²,
+    /// gate 10.83 (χ²₁ at 99.9 %).
+    pub const TYPICAL: Self = Self {
+        tau_b: EstimatorParams::TYPICAL.tau_b,
+        sigma_b: EstimatorParams::TYPICAL.sigma_b,
+        gate: EstimatorParams::TYPICAL.gate,
+    };
+
+    /// The estimator's parameters in `cfg`: these settings, `cfg`'s T_s, and R and the one
+    /// delay of `cfg`'s slow sensors (their four delays must be equal, d ≤ 16).
+    pub fn params(&self, cfg: &SimConfig) -> Result<EstimatorParams<f64>> {
+        let base = EstimatorParams {
+            ts: cfg.slow_dt,
+            tau_b: self.tau_b,
+            sigma_b: self.sigma_b,
+            gate: self.gate,
+            ..EstimatorParams::TYPICAL
+        };
+        cfg.sensors.estimator_params(&base)
+    }
+}
+
+crate::impl_fields!(EstimatorConfig {
+    tau_b,
+    sigma_b,
+    gate
+});
 
 impl SimConfig {
     /// The fields' names, in declaration order: the keys of the Python configuration dict
     /// and the scopes of their errors (`plant_vessel.u0`).
-    pub const KEYS: [&'static str; 18] = [
+    pub const KEYS: [&'static str; 19] = [
         "vessel",
         "servo",
         "gains",
@@ -128,6 +172,7 @@ impl SimConfig {
         "plant_limits",
         "sensors",
         "command_hold",
+        "estimator",
     ];
 }
 
@@ -152,6 +197,7 @@ impl Default for SimConfig {
             plant_limits: FlapLimits::NONE,
             sensors: SensorSpec::NONE,
             command_hold: HoldKind::Zoh,
+            estimator: None,
         }
     }
 }
@@ -260,11 +306,5 @@ impl Default for RunOptions {
 
 /// Number of slow ticks for a duration: ⌈duration / T_s⌉ within 1e-9 of a tick.
 pub fn ticks(duration: f64, slow_dt: f64) -> usize {
-    let x = duration / slow_dt;
-    let r = x.round();
-    if (x - r).abs() <= 1e-9 * r.max(1.0) {
-        r as usize
-    } else {
-        x.ceil() as usize
-    }
+    crate::real::whole_periods(duration, slow_dt)
 }

@@ -1,17 +1,22 @@
 //! One slow tick of MODEL.md §9 with the controllers: the RISE/DOB pair (eqs. (22)–(25),
 //! (37)–(44)) or the state-feedback baseline (MODEL.md §6), dispatched here, and the
 //! reference model of MODEL.md §7 (with §16's optional turn limits); the controllers
-//! measure through the optional sensor model of MODEL.md §13.
+//! measure through the optional sensor model of MODEL.md §13, with §18's faults, and the
+//! slow controller through §17's optional estimator. Without an estimator a slow
+//! controller that refuses a faulty (non-finite) sample holds its last δ_cmd (§18).
 use super::plant::Ahead;
-use super::{ControllerKind, FastLog, Plant, RunOptions, Sample, SimConfig, Simulator, Stop};
+use super::{
+    ControllerKind, Estimated, FastLog, Plant, RunOptions, Sample, SimConfig, Simulator, Stop,
+};
 use crate::control::{
     cast2, CommandHold, Dob, FastOutput, FastParams, Gains, Reference, ReferenceModel, Rise,
-    RiseParams, ServoFeedback, SlowOutput, StateFeedback, StepFast, TurnLimits, VesselMeasurement,
+    RiseParams, ServoFeedback, SlowEstimator, SlowOutput, StateFeedback, StepFast, TurnLimits,
+    VesselMeasurement,
 };
 use crate::error::Result;
 use crate::plant::flap_limits::LimitMetrics;
 use crate::plant::sensors::Sensors;
-use crate::real::{c, Real};
+use crate::real::{c, to_f64, Real};
 use crate::sea::WaveField;
 use nalgebra::Vector2;
 
@@ -112,9 +117,20 @@ impl Simulator {
         if spec.is_identity() {
             return Ok(None);
         }
-        Sensors::new(spec, o.noise_seed)
+        Sensors::new(spec, o.noise_seed, self.cfg.slow_dt)
             .map(Some)
             .map_err(|e| e.in_scope("sensors"))
+    }
+
+    /// The slow estimator of a run in precision `T`, from the matrices computed at
+    /// construction (MODEL.md §17); None without one.
+    pub(crate) fn slow_estimator<T: Real>(&self) -> Result<Option<SlowEstimator<T>>> {
+        self.estimator
+            .as_ref()
+            .map(|(par, m)| {
+                SlowEstimator::from_matrices(&par.cast(), self.cfg.vessel.cast(), &m.cast())
+            })
+            .transpose()
     }
 }
 
@@ -159,6 +175,14 @@ pub struct Engine<'a, T: Real = f64> {
     u_c_stats: UcStats,
     /// δ_cmd of each substep (MODEL.md §15).
     hold: CommandHold<T>,
+    /// The slow estimator (MODEL.md §17; None: the slow controller sees the measurements).
+    estimator: Option<SlowEstimator<T>>,
+    /// The slow controller's last output, held on a tick whose sample it refused (§18).
+    last_slow: Option<SlowOutput<T>>,
+    /// Ticks whose sample the slow controller refused (MODEL.md §18; without an estimator).
+    held_ticks: u64,
+    /// Samples of each slow channel the estimator left out (non-finite or gated, §18).
+    rejected: [u64; 4],
 }
 
 impl<'a, T: Real> Engine<'a, T> {
@@ -168,6 +192,10 @@ impl<'a, T: Real> Engine<'a, T> {
         refm.reset(c(o.initial.yaw))?;
         let sensors = sim.sensors(o)?;
         Ok(Self {
+            estimator: sim.slow_estimator()?,
+            last_slow: None,
+            held_ticks: 0,
+            rejected: [0; 4],
             plant: Plant::new(sim, field, o)?,
             slow,
             fast,
@@ -178,6 +206,13 @@ impl<'a, T: Real> Engine<'a, T> {
             u_c_stats: UcStats::default(),
             hold: CommandHold::new(sim.cfg.command_hold, sim.cfg.fast_substeps),
         })
+    }
+
+    /// Ticks so far whose faulty sample the slow controller refused, holding its last
+    /// δ_cmd (MODEL.md §18), and the samples of each slow channel [φ, ψ, p, r] the
+    /// estimator left out.
+    pub fn fault_counts(&self) -> (u64, [u64; 4]) {
+        (self.held_ticks, self.rejected)
     }
 
     /// MODEL.md §12's limit metrics over the substeps taken so far.
@@ -235,21 +270,72 @@ impl<'a, T: Real> Engine<'a, T> {
             yaw: measured[1],
             roll_rate: measured[2],
             yaw_rate: measured[3],
+        }
+        .cast::<T>();
+        let (y, estimated) = match self.estimator.as_mut() {
+            Some(est) => {
+                let out = est.correct_and_predict(&y).map_err(|e| Stop {
+                    t,
+                    reason: format!("estimator: {e}"),
+                })?;
+                for (n, r) in self.rejected.iter_mut().zip(out.rejected) {
+                    *n += r as u64;
+                }
+                let e = out.estimate.cast::<f64>();
+                let b = out.bias;
+                let x = [
+                    e.roll,
+                    e.yaw,
+                    e.roll_rate,
+                    e.yaw_rate,
+                    to_f64(b[0]),
+                    to_f64(b[1]),
+                ];
+                (
+                    out.estimate,
+                    Some(Estimated {
+                        x,
+                        rejected: out.rejected,
+                    }),
+                )
+            }
+            None => (y, None),
         };
-        let slow = self.slow.step(&y.cast(), &reference).map_err(|e| Stop {
-            t,
-            reason: format!("slow controller: {e}"),
-        })?;
+        let slow = match self.slow.step(&y, &reference) {
+            Ok(s) => {
+                self.last_slow = Some(s);
+                s
+            }
+            // MODEL.md §18: only a fault makes a measurement non-finite; the loop holds
+            // its last command, as firmware does (the estimator leaves such samples out)
+            Err(_) if !measured.iter().all(|v| v.is_finite()) && self.last_slow.is_some() => {
+                self.held_ticks += 1;
+                self.last_slow.unwrap_or_else(|| unreachable!())
+            }
+            Err(e) => {
+                return Err(Stop {
+                    t,
+                    reason: format!("slow controller: {e}"),
+                })
+            }
+        };
         self.hold.set(slow.delta_cmd);
         let tau = plant.wave_moment();
         let (z1_0, z2_0) = plant.flaps();
         let mut ahead = None;
         let io = (fast_log, &mut self.u_c_stats, &mut ahead);
         let (hold, sensors) = (&self.hold, self.sensors.as_mut());
-        let first = match &mut self.fast {
+        let (first, delta_hat) = match &mut self.fast {
             Fast::Dob(law) => substeps_measured(plant, law, hold, (t, last), io, sensors)?,
             Fast::Fb(law) => substeps_measured(plant, law, hold, (t, last), io, sensors)?,
         };
+        if let (Some(est), false) = (self.estimator.as_mut(), last) {
+            // §17 step 3: δ̂_k is the flap deflection the fast loop measured at substep 0
+            est.advance(&cast2(&delta_hat)).map_err(|e| Stop {
+                t,
+                reason: format!("estimator: {e}"),
+            })?;
+        }
         let sample = Sample {
             t,
             x,
@@ -260,6 +346,7 @@ impl<'a, T: Real> Engine<'a, T> {
             reference: reference.cast(),
             tau,
             measured,
+            estimated,
         };
         if last {
             return Ok((sample, None));
@@ -320,7 +407,7 @@ fn substeps_measured<T: Real>(
     tl: (f64, bool),
     io: (Option<&mut FastLog>, &mut UcStats, AheadSlot<'_>),
     sensors: Option<&mut Sensors>,
-) -> core::result::Result<FastOutput<f64>, Stop> {
+) -> core::result::Result<(FastOutput<f64>, Vector2<f64>), Stop> {
     match sensors {
         Some(sensors) => substeps(plant, fast, hold, tl, io, |z1, z2| {
             measure_fast(sensors, z1, z2)
@@ -331,7 +418,8 @@ fn substeps_measured<T: Real>(
 
 /// §9 step 2: the m substeps of a tick (only the first on the `last` tick), the fast
 /// controller acting on what `measure` makes of the true (δ, δ̇) and on the substep's
-/// δ_cmd from `hold` (MODEL.md §15); returns the first substep's output.
+/// δ_cmd from `hold` (MODEL.md §15); returns the first substep's output and the δ it
+/// measured (the slow estimator's δ̂, MODEL.md §17).
 #[inline(always)]
 fn substeps<T: Real>(
     plant: &mut Plant<'_>,
@@ -340,7 +428,7 @@ fn substeps<T: Real>(
     (t, last): (f64, bool),
     (fast_log, u_c_stats, ahead): (Option<&mut FastLog>, &mut UcStats, &mut Option<Ahead>),
     measure: impl FnMut(Vector2<f64>, Vector2<f64>) -> (Vector2<f64>, Vector2<f64>),
-) -> core::result::Result<FastOutput<f64>, Stop> {
+) -> core::result::Result<(FastOutput<f64>, Vector2<f64>), Stop> {
     let run = (t, last, u_c_stats, ahead);
     // a loop without the fast log of its own: with the log's pushes (calls) in it, LLVM
     // keeps the substep's values on the stack, on the latency-bound path
@@ -369,35 +457,35 @@ fn substep_loop<T: Real>(
     (t, last, u_c_stats, ahead): (f64, bool, &mut UcStats, &mut Option<Ahead>),
     mut measure: impl FnMut(Vector2<f64>, Vector2<f64>) -> Flaps,
     mut log: impl FnMut(f64, Flaps, Flaps, &Vector2<f64>),
-) -> core::result::Result<FastOutput<f64>, Stop> {
+) -> core::result::Result<(FastOutput<f64>, Vector2<f64>), Stop> {
     // a function, not a closure: called from two places, a closure is kept out of line
     let mut io = (&mut measure, &mut log, &mut *u_c_stats);
-    let first = fast_sample(plant, fast, hold.at(0), t, &mut io)?;
+    let (first, delta_hat) = fast_sample(plant, fast, hold.at(0), t, &mut io)?;
     if last {
-        return Ok(first);
+        return Ok((first, delta_hat));
     }
     // j < m: the checks of `servo_substep` hold by this loop's bounds
     plant.servo_substep_unchecked(&first.u_c);
     if !plant.has_waves() {
         // calm water: no sums to overlap, the vessel step as it is
         for j in 1..plant.m {
-            let out = fast_sample(plant, fast, hold.at(j), t, &mut io)?;
+            let (out, _) = fast_sample(plant, fast, hold.at(j), t, &mut io)?;
             plant.servo_substep_unchecked(&out.u_c);
         }
-        return Ok(first);
+        return Ok((first, delta_hat));
     }
     // the vessel step's stages 2 and 3, a chunk of their wave sums every second
     // substep: the CPU runs the throughput-bound sums beside the latency-bound substeps
     // (every substep was slower: 4 chunks of 50 components crowded into 4 substeps)
     let ahead = ahead.insert(plant.ahead_begin());
     for j in 1..plant.m {
-        let out = fast_sample(plant, fast, hold.at(j), t, &mut io)?;
+        let (out, _) = fast_sample(plant, fast, hold.at(j), t, &mut io)?;
         plant.servo_substep_unchecked(&out.u_c);
         if j % 2 == 0 {
             plant.ahead_step(ahead);
         }
     }
-    Ok(first)
+    Ok((first, delta_hat))
 }
 
 /// max |u_c| and Σ u_c² of each surface, and the samples counted.
@@ -409,7 +497,7 @@ struct UcStats {
 }
 
 /// One sample of the fast controller on the plant as it is, towards `delta_cmd`, through
-/// `io` = (measure, log, u_c statistics).
+/// `io` = (measure, log, u_c statistics); its output and the δ it measured.
 #[inline(always)]
 fn fast_sample<T: Real>(
     plant: &Plant<'_>,
@@ -421,7 +509,7 @@ fn fast_sample<T: Real>(
         impl FnMut(f64, Flaps, Flaps, &Vector2<f64>),
         &mut UcStats,
     ),
-) -> core::result::Result<FastOutput<f64>, Stop> {
+) -> core::result::Result<(FastOutput<f64>, Vector2<f64>), Stop> {
     let (z1, z2) = plant.flaps();
     let (m1, m2) = measure(z1, z2);
     let out = fast
@@ -445,5 +533,5 @@ fn fast_sample<T: Real>(
     }
     u_c_stats.n += 1;
     log(plant.time(), (z1, z2), (m1, m2), &out.u_c);
-    Ok(out)
+    Ok((out, m1))
 }

@@ -125,6 +125,8 @@ pub struct Log {
     pub measured_yaw_rate: Vec<f64>,
     /// Fast-rate log, when asked for.
     pub fast: Option<FastLog>,
+    /// The slow estimator's log, with an estimator.
+    pub estimated: Option<EstimatedLog>,
     /// Time of the first non-finite / capsized / singular tick, if any.
     pub diverged_at: Option<f64>,
     /// Why it diverged.
@@ -224,6 +226,27 @@ pub struct Sample {
     pub tau: Vector2<f64>,
     /// [φ, ψ, p, r] as the slow controller measured them at t_k (MODEL.md §13).
     pub measured: [f64; 4],
+    /// What the slow estimator handed the slow controller at t_k (MODEL.md §17), None
+    /// without one.
+    pub estimated: Option<Estimated>,
+}
+
+/// The slow estimator's output at one tick (MODEL.md §17–18).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Estimated {
+    /// [φ, ψ, p, r, b_p, b_r] handed to the slow controller (rad, rad/s, rad/s²).
+    pub x: [f64; 6],
+    /// Which of [φ, ψ, p, r] the correction left out (non-finite or gated, §18).
+    pub rejected: [bool; 4],
+}
+
+/// The slow estimator's log: one sample per logged tick (MODEL.md §17–18).
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct EstimatedLog {
+    /// [φ, ψ, p, r, b_p, b_r] per tick, what the slow controller received.
+    pub x: Vec<[f64; 6]>,
+    /// The channels left out per tick, [φ, ψ, p, r].
+    pub rejected: Vec<[bool; 4]>,
 }
 
 impl Log {
@@ -250,6 +273,10 @@ impl Log {
         self.measured_yaw.push(y[1]);
         self.measured_roll_rate.push(y[2]);
         self.measured_yaw_rate.push(y[3]);
+        if let (Some(log), Some(e)) = (self.estimated.as_mut(), s.estimated.as_ref()) {
+            log.x.push(e.x);
+            log.rejected.push(e.rejected);
+        }
     }
 }
 

@@ -23,11 +23,12 @@ pub use engine::Engine;
 // the HIL server and client run the configured controllers outside `Engine`
 pub(crate) use engine::{measure_fast, Fast, Slow};
 pub use log::{
-    Column, FastLog, Log, Sample, Stop, BYTES_PER_FAST_SAMPLE, BYTES_PER_SAMPLE, FAST_LOG_COLUMNS,
-    LOG_COLUMNS,
+    Column, Estimated, EstimatedLog, FastLog, Log, Sample, Stop, BYTES_PER_FAST_SAMPLE,
+    BYTES_PER_SAMPLE, FAST_LOG_COLUMNS, LOG_COLUMNS,
 };
 pub use plant::Plant;
 
+use crate::control::{EstimatorMatrices, EstimatorParams};
 use crate::error::{check, Error, Result};
 use crate::metrics::MetricsAcc;
 use crate::model::VesselModel;
@@ -39,6 +40,9 @@ use crate::sea::{Components, WaveField};
 pub struct Simulator {
     cfg: SimConfig,
     plant: VesselModel<f64>,
+    /// The slow estimator's parameters and matrices (A_d, Q_d, R, P∞ computed once, at
+    /// construction: each run starts its filter from them without a DARE).
+    estimator: Option<(EstimatorParams<f64>, EstimatorMatrices<f64>)>,
 }
 
 impl Simulator {
@@ -73,7 +77,23 @@ impl Simulator {
             .validate()
             .map_err(|e| e.in_scope("plant_limits"))?;
         cfg.sensors.validate().map_err(|e| e.in_scope("sensors"))?;
-        Ok(Self { cfg, plant })
+        let estimator = match &cfg.estimator {
+            Some(e) => {
+                let par = e.params(&cfg)?;
+                Some((par, EstimatorMatrices::compute(&par, &cfg.vessel)?))
+            }
+            None => None,
+        };
+        Ok(Self {
+            cfg,
+            plant,
+            estimator,
+        })
+    }
+
+    /// The slow estimator's parameters and matrices (MODEL.md §17), None without one.
+    pub fn estimator(&self) -> Option<&(EstimatorParams<f64>, EstimatorMatrices<f64>)> {
+        self.estimator.as_ref()
     }
 
     /// The configuration.
@@ -186,6 +206,12 @@ impl Simulator {
                 measured_delta_rate: Vec::with_capacity(nf),
             });
         }
+        if self.estimator.is_some() {
+            log.estimated = Some(EstimatedLog {
+                x: Vec::with_capacity(cap),
+                rejected: Vec::with_capacity(cap),
+            });
+        }
         let mut acc = MetricsAcc::new(o.course, n as f64 * self.cfg.slow_dt);
         for k in 0..=n {
             if k % CANCEL_EVERY == CANCEL_EVERY - 1 && cancel() {
@@ -232,6 +258,9 @@ impl Simulator {
         log.metrics.limits = eng.limit_metrics();
         log.metrics.max_u_c = eng.max_u_c();
         log.metrics.rms_u_c_fast = eng.rms_u_c_fast();
+        let (held, rejected) = eng.fault_counts();
+        log.metrics.held_ticks_slow = held as f64;
+        log.metrics.rejected = rejected.map(|n| n as f64);
         if log.diverged_at.is_some() {
             // a run that stopped early has not settled, whatever its last samples did
             log.metrics.settling_time_s = f64::NAN;
