@@ -82,17 +82,16 @@ pub(super) fn gain<T: Real>(
     }
 }
 
-/// The correction of one tick: gates each channel (§18: not finite, then ν_i² /
-/// (P_ii + R_ii) > gate), then x⁺ = x + K ν_𝒦 and the Joseph-form P⁺. Returns
-/// x⁺, P⁺ and the rejected channels; errors if either overflowed.
-#[allow(clippy::type_complexity)]
-pub(super) fn correct<T: Real>(
+/// §18's gate of one tick: the innovations ν = y − H x (heading wrapped) of the channels
+/// kept (a sample not finite is left out first, then one with ν_i² / (P_ii + R_ii) >
+/// gate), zero for the others.
+pub(super) fn innovations<T: Real>(
     x: &SVector<T, 6>,
     p: &Matrix6<T>,
     r: &Matrix4<T>,
     y: &[T; 4],
     gate: T,
-) -> Result<(SVector<T, 6>, Matrix6<T>, [bool; 4])> {
+) -> (nalgebra::Vector4<T>, [bool; 4]) {
     let mut nu = nalgebra::Vector4::zeros();
     let mut kept = [false; 4];
     for i in 0..4 {
@@ -111,15 +110,20 @@ pub(super) fn correct<T: Real>(
             nu[i] = v;
         }
     }
+    (nu, kept)
+}
+
+/// The gain of `kept` and the Joseph-form P⁺ = (I − K H) P (I − K H)ᵀ + K R Kᵀ.
+pub(super) fn joseph<T: Real>(
+    p: &Matrix6<T>,
+    r: &Matrix4<T>,
+    kept: [bool; 4],
+) -> Result<(Matrix6x4<T>, Matrix6<T>)> {
     let k = gain(p, r, kept)?;
-    let x_post = x + k * nu;
     let mut ikh = Matrix6::identity();
     ikh.fixed_view_mut::<6, 4>(0, 0)
         .copy_from(&(Matrix6x4::identity() - k));
-    let p_post = ikh * p * ikh.transpose() + k * r * k.transpose();
-    finite_state("estimator state (overflowed)", x_post.as_slice())?;
-    finite_state("estimator covariance (overflowed)", p_post.as_slice())?;
-    Ok((x_post, p_post, kept.map(|k| !k)))
+    Ok((k, ikh * p * ikh.transpose() + k * r * k.transpose()))
 }
 
 /// The first non-finite entry, if any, as a `NonFinite` error.

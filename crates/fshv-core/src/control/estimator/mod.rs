@@ -91,7 +91,22 @@ pub struct SlowEstimator<T: Real> {
     k: usize,
     /// Step 1 of tick k done, step 3 due.
     corrected_k: bool,
+    /// The kept estimate predicted over the oldest stored δ̂, as step 2 computed it: the
+    /// very step 3 takes next (same state, same δ̂_j), so it is not computed twice.
+    ahead: SVector<T, 6>,
+    /// P⁻ is P∞ itself (from the start, and again once it has converged back to it):
+    /// while every channel is kept the correction is then the steady-state one, K = L∞
+    /// and P⁺ = P⁺∞, and P⁻ stays P∞, its fixed point, so neither is computed again.
+    steady: bool,
+    /// L∞ and P⁺∞ = (I − L∞H)P∞(I − L∞H)ᵀ + L∞RL∞ᵀ, computed once.
+    steady_gain: Matrix6x4<T>,
+    p_post_inf: Matrix6<T>,
 }
+
+/// A P⁻ within this relative distance of P∞ (max entry) is P∞: the Riccati recursion
+/// converges to it geometrically after a channel returns, and the last 1e-12 of the way
+/// changes no estimate one can measure.
+const STEADY_TOL: f64 = 1e-12;
 
 impl<T: Real> SlowEstimator<T> {
     /// From given A_d, Q_d, R and P∞ (`no_std`: firmware's constants). `nominal` is the
@@ -103,7 +118,11 @@ impl<T: Real> SlowEstimator<T> {
     ) -> Result<Self> {
         par.validate()?;
         m.validate()?;
+        let (steady_gain, p_post_inf) = filter::joseph(&m.p_inf, &m.r, [true; 4])?;
         Ok(Self {
+            steady: true,
+            steady_gain,
+            p_post_inf,
             par: *par,
             model: VesselModel::new(nominal)?,
             m: *m,
@@ -114,6 +133,7 @@ impl<T: Real> SlowEstimator<T> {
             len: 0,
             k: 0,
             corrected_k: false,
+            ahead: SVector::zeros(),
         })
     }
 
@@ -142,6 +162,8 @@ impl<T: Real> SlowEstimator<T> {
         self.len = 0;
         self.k = 0;
         self.corrected_k = false;
+        self.ahead = SVector::zeros();
+        self.steady = true;
     }
 
     /// The parameters.
@@ -195,14 +217,30 @@ impl<T: Real> SlowEstimator<T> {
         }
         let mut rejected = [false; 4];
         let corrected = self.k >= self.par.delay;
+        let mut steady = self.steady;
         if corrected {
-            (x, p, rejected) = filter::correct(&x, &p, &self.m.r, &y, self.par.gate)?;
+            let (nu, kept) = filter::innovations(&x, &p, &self.m.r, &y, self.par.gate);
+            let k;
+            (k, p, steady) = if steady && kept == [true; 4] {
+                (self.steady_gain, self.p_post_inf, true)
+            } else {
+                let (k, p_post) = filter::joseph(&p, &self.m.r, kept)?;
+                (k, p_post, false)
+            };
+            x += k * nu;
+            filter::finite_state("estimator state (overflowed)", x.as_slice())?;
+            filter::finite_state("estimator covariance (overflowed)", p.as_slice())?;
+            rejected = kept.map(|k| !k);
         }
         let mut xk = x;
+        let mut ahead = self.ahead;
         for i in 0..self.len {
             xk = self.predict(&xk, &self.hist[(self.head + i) % MAX_DELAY])?;
+            if i == 0 {
+                ahead = xk;
+            }
         }
-        (self.x, self.p, self.corrected_k) = (x, p, true);
+        (self.x, self.p, self.corrected_k, self.ahead, self.steady) = (x, p, true, ahead, steady);
         Ok(EstimatorOutput {
             estimate: VesselMeasurement {
                 roll: xk[0],
@@ -232,29 +270,38 @@ impl<T: Real> SlowEstimator<T> {
         finite("delta_hat[0] (rudder)", delta_hat[0])?;
         finite("delta_hat[1] (aileron)", delta_hat[1])?;
         let (mut x, mut p, mut head, mut len) = (self.x, self.p, self.head, self.len);
+        let mut steady = self.steady;
         let mut hist = self.hist;
         if self.k >= self.par.delay {
-            // δ̂_j: the oldest stored, or δ̂_k itself when there is no delay.
-            let delta_j = if len == 0 {
-                *delta_hat
+            // over δ̂_j: δ̂_k itself when there is no delay, else the oldest stored, over
+            // which step 2 has just predicted the kept estimate (`ahead`)
+            x = if len == 0 {
+                self.predict(&x, delta_hat)?
             } else {
-                let d = hist[head % MAX_DELAY];
                 (head, len) = ((head + 1) % MAX_DELAY, len - 1);
-                d
+                self.ahead
             };
-            x = self.predict(&x, &delta_j)?;
-            let a = &self.m.a_d;
-            p = a * p * a.transpose() + self.m.q_d;
-            // Rounding leaves P⁻ asymmetric by ~1e-16 a tick; symmetrising stops that
-            // from accumulating into the gate's P⁻_ii over a long run.
-            p = (p + p.transpose()) * c::<T>(0.5);
-            filter::finite_state("estimator covariance (overflowed)", p.as_slice())?;
+            if self.steady {
+                p = self.m.p_inf; // P⁺∞ propagates to P∞
+            } else {
+                let a = &self.m.a_d;
+                p = a * p * a.transpose() + self.m.q_d;
+                // Rounding leaves P⁻ asymmetric by ~1e-16 a tick; symmetrising stops
+                // that from accumulating into the gate's P⁻_ii over a long run.
+                p = (p + p.transpose()) * c::<T>(0.5);
+                filter::finite_state("estimator covariance (overflowed)", p.as_slice())?;
+                if (p - self.m.p_inf).amax() <= c::<T>(STEADY_TOL) * self.m.p_inf.amax() {
+                    p = self.m.p_inf;
+                    steady = true;
+                }
+            }
         }
         if self.par.delay > 0 {
             hist[(head + len) % MAX_DELAY] = *delta_hat;
             len += 1;
         }
         (self.x, self.p, self.hist, self.head, self.len) = (x, p, hist, head, len);
+        self.steady = steady;
         self.k = self.k.saturating_add(1);
         self.corrected_k = false;
         Ok(())
