@@ -346,3 +346,58 @@ def test_noisy_batches_are_deterministic_and_replay_exactly():
         assert plain.params[k].tobytes() == ref.params[k].tobytes(), k
     # the metrics carry the limit metrics
     assert set(fshv._core.defaults()["metric_names"][-6:]) <= set(ref.metrics)
+
+
+# --- the realistic plant with the estimator (MODEL.md §17, docs/realistic.md) ---------
+
+
+def test_the_estimator_lowers_the_flap_rates_on_the_realistic_plant():
+    """docs/realistic.md's `fshv demo --realistic` case (60° turn, 60 s, Hs 1.5 m cos2 sea
+    towards 30°, seed 1, perturbed plant, d2): the realistic plant without and with
+    `Estimator.typical()`, and without sensors. With the estimator both controllers' rms
+    flap rates fall (measured here: rudder 2.1x for rise_dob, 3.8x for state_feedback;
+    aileron 2.9x and 5.4x; the plant's rate limit and u_max = 1 already cap the unfiltered
+    chatter, so the factors are below the sensors-alone >= 3x of issue 21), they come within
+    2.5x of the sensor-free run's (1.3-1.9x), and heading and roll barely move."""
+    from fshv.model.presets import SERVO_DISTURBANCE, perturbed_plant
+
+    pv, ps = perturbed_plant()
+    lim = fshv.FlapLimits.typical()
+    sea = fshv.Sea(1.5, direction_deg=30.0, n_components=50, seed=1, spreading="cos2")
+    for c in CONTROLLERS:
+        base = fshv.Simulator(
+            controller=c,
+            plant_vessel=pv,
+            plant_servo=ps,
+            plant_limits=lim,
+            delta_max=lim.delta_max,
+            u_max=1.0,
+            **TYPICAL_TURN_LIMITS,
+        )
+        m = {}
+        for name, sim in (
+            ("perfect", base),
+            ("raw", base.replace(sensors=fshv.Sensors.typical())),
+            (
+                "estimated",
+                base.replace(sensors=fshv.Sensors.typical(), estimator=fshv.Estimator.typical()),
+            ),
+        ):
+            tr = sim.run(60.0, 60.0, sea=sea, servo_disturbance=SERVO_DISTURBANCE, seed=1)
+            assert not tr.diverged
+            m[name] = tr.metrics()
+        raw, est, perfect = m["raw"], m["estimated"], m["perfect"]
+        for k, bound in (("rms_delta_rate_r_deg_s", 1.8), ("rms_delta_rate_a_deg_s", 2.2)):
+            factor, vs_perfect = raw[k] / est[k], est[k] / perfect[k]
+            print(
+                f"{c} {k}: {raw[k]:.4g} -> {est[k]:.4g} deg/s ({factor:.2f}x lower), "
+                f"perfect sensors {perfect[k]:.4g} ({vs_perfect:.2f}x)"
+            )
+            assert factor >= bound
+            assert vs_perfect <= 2.5
+        for k in ("rms_heading_error_deg", "rms_roll_deg"):
+            print(f"{c} {k}: {raw[k]:.4g} -> {est[k]:.4g}")
+            assert est[k] <= 1.15 * raw[k]
+        assert est["held_ticks_slow"] == 0.0
+        # the gate's false alarms (no fault injected): about 0.1 % of each channel's samples
+        assert all(est[f"rejected_{ch}"] <= 30 for ch in ("roll", "yaw", "roll_rate", "yaw_rate"))

@@ -37,7 +37,10 @@ def add_parsers(sub: Any) -> None:
     d.add_argument(
         "--realistic",
         action="store_true",
-        help="also on the realistic plant: typical flap limits and sensors, cos2 sea, turn limits",
+        help=(
+            "also on the realistic plant: typical flap limits, sensors and estimator, cos2 sea, "
+            "turn limits; and that plant without the estimator"
+        ),
     )
     p = common.add_command(
         sub,
@@ -138,7 +141,8 @@ def demo(
     seed : int, optional
         Decides the wave phases.
     realistic : bool, optional
-        Compare the ideal plant with the realistic one (docs/realistic.md).
+        Compare the ideal plant with the realistic one (docs/realistic.md), and the
+        realistic plant without the estimator with it.
 
     Returns
     -------

@@ -2,22 +2,25 @@
 
 The paper's plant is ideal: flaps without stops or rate limits, perfect sensors, a
 long-crested sea and a linear reference filter. The realistic plant adds
-:meth:`~fshv.FlapLimits.typical` (MODEL.md §12), :meth:`~fshv.Sensors.typical` (§13), a
-``cos2`` short-crested sea of the same Hs, direction and seed (§14) and
+:meth:`~fshv.FlapLimits.typical` (MODEL.md §12), :meth:`~fshv.Sensors.typical` (§13) read
+through the slow estimator :meth:`~fshv.Estimator.typical` (§17), as a real autopilot
+does, a ``cos2`` short-crested sea of the same Hs, direction and seed (§14) and
 :data:`~fshv.model.presets.TYPICAL_TURN_LIMITS` (§16); the controllers get the no-windup
 setting of docs/realistic.md (``delta_max`` equal to the flap stops, ``u_max = 1``).
 
-:func:`realistic_comparison` (``fshv demo --realistic``) runs one turn on both plants;
-:func:`run_realistic` and :func:`realistic_section` judge the paper's claims on the
-realistic plant for the study's cases (the "beyond the paper" section of ``report.md``).
+:func:`realistic_comparison` (``fshv demo --realistic``) runs one turn on both plants, and
+on the realistic one without the estimator (:data:`NO_ESTIMATOR`); :func:`run_realistic`
+and :func:`realistic_section` judge the paper's claims on the realistic plant for the
+study's cases (the "beyond the paper" section of ``report.md``) and say what the estimator
+changed.
 """
 
 from __future__ import annotations
 
 import math
-from typing import Any, Dict, List, Optional, Tuple
+from typing import Any, Dict, List, Optional, Sequence, Tuple
 
-from ...model.params import FlapLimits, Sensors
+from ...model.params import Estimator, FlapLimits, Sensors
 from ...model.presets import SERVO_DISTURBANCE, TYPICAL_TURN_LIMITS, perturbed_plant
 from ...model.sea import Sea
 from ...simulator import Simulator, Trajectory
@@ -29,8 +32,11 @@ from .result import Study
 #: The controllers' ``u_max`` of docs/realistic.md's no-windup setting: about twice the
 #: command that cancels the servo bias d2 through b2, so the DOB keeps its authority.
 REALISTIC_U_MAX = 1.0
-#: The plants compared by :func:`realistic_comparison`.
+#: The plants compared by :func:`realistic_comparison` (the demo's main table).
 PLANTS = ("ideal", "realistic")
+#: The key of the realistic plant without the estimator (sensors straight to the
+#: controllers) in :func:`realistic_comparison`'s result and ``study.realistic``.
+NO_ESTIMATOR = "no_estimator"
 #: The metrics ``fshv demo --realistic`` prints (``diverged`` as 0/1).
 DEMO_METRICS: Tuple[str, ...] = (
     "rms_heading_error_deg",
@@ -38,6 +44,8 @@ DEMO_METRICS: Tuple[str, ...] = (
     "rms_roll_deg",
     "max_roll_deg",
     "max_delta_r_deg",
+    "rms_delta_rate_r_deg_s",
+    "rms_delta_rate_a_deg_s",
     "rms_u_c_r",
     "rms_u_c_a",
     "settling_time_s",
@@ -47,11 +55,20 @@ DEMO_METRICS: Tuple[str, ...] = (
     "rate_limit_fraction_a",
     "diverged",
 )
+#: The metrics of the demo's second table, the realistic plant without and with the
+#: estimator: the rms ones and the rate limit's.
+ESTIMATOR_METRICS = tuple(k for k in DEMO_METRICS if k.startswith(("rms_", "rate_limit")))
 
 
-def realistic_settings() -> Dict[str, Any]:
-    """The realistic plant's :class:`~fshv.Simulator` arguments: typical flap limits and
-    sensors, typical turn limits, and the controllers' no-windup ``delta_max``/``u_max``.
+def realistic_settings(estimator: bool = True) -> Dict[str, Any]:
+    """The realistic plant's :class:`~fshv.Simulator` arguments: typical flap limits,
+    sensors, slow estimator and turn limits, the controllers' no-windup ``delta_max``/``u_max``.
+
+    Parameters
+    ----------
+    estimator : bool, optional
+        ``estimator=Estimator.typical()`` (default); False: ``estimator=None``, the sensors
+        straight to the controllers (what the estimator is compared with).
 
     Returns
     -------
@@ -62,6 +79,7 @@ def realistic_settings() -> Dict[str, Any]:
     return dict(
         plant_limits=lim,
         sensors=Sensors.typical(),
+        estimator=Estimator.typical() if estimator else None,
         delta_max=lim.delta_max,
         u_max=REALISTIC_U_MAX,
         **TYPICAL_TURN_LIMITS,
@@ -108,7 +126,8 @@ def realistic_comparison(
     runs: Optional[Dict[Tuple[str, str], Trajectory]] = None,
 ) -> Dict[str, Dict[str, Dict[str, float]]]:
     """``fshv demo``'s turn (perturbed plant, servo bias d2, ITTC sea towards 30°, 50
-    components) for both controllers, on the ideal and on the realistic plant.
+    components) for both controllers, on the ideal and on the realistic plant, and on the
+    realistic plant without the estimator (:data:`NO_ESTIMATOR`).
 
     Parameters
     ----------
@@ -126,8 +145,8 @@ def realistic_comparison(
     Returns
     -------
     dict
-        ``{plant: {controller: metrics}}`` for plants ``"ideal"``, ``"realistic"``:
-        :meth:`Trajectory.metrics` with ``diverged`` as 0.0/1.0.
+        ``{plant: {controller: metrics}}`` for plants ``"ideal"``, ``"realistic"`` and
+        ``"no_estimator"``: :meth:`Trajectory.metrics` with ``diverged`` as 0.0/1.0.
 
     Raises
     ------
@@ -135,11 +154,16 @@ def realistic_comparison(
         When an argument is invalid.
     """
     sea = Sea(hs, direction_deg=30.0, n_components=50, seed=seed)
-    seas = {"ideal": sea, "realistic": short_crested(sea)}
+    spread = short_crested(sea)
+    seas = {"ideal": sea, "realistic": spread, NO_ESTIMATOR: spread}
+    settings: Dict[str, Dict[str, Any]] = {
+        "ideal": {},
+        "realistic": realistic_settings(),
+        NO_ESTIMATOR: realistic_settings(estimator=False),
+    }
     pv, ps = perturbed_plant()
     out: Dict[str, Dict[str, Dict[str, float]]] = {}
-    for plant in PLANTS:
-        extra = realistic_settings() if plant == "realistic" else {}
+    for plant, extra in settings.items():
         for ctl in CONTROLLERS:
             sim = Simulator(controller=ctl, plant_vessel=pv, plant_servo=ps, **extra)
             tr = sim.run(
@@ -174,6 +198,27 @@ def beats_baseline(proposed: Dict[str, float], standard: Dict[str, float]) -> st
     if better:
         return "smaller rms heading error and rms roll"
     return "does NOT beat the baseline on both rms heading error and rms roll"
+
+
+def _ratio(a: float, b: float) -> float:
+    return a / b if b > 0 else math.inf
+
+
+def _what_the_estimator_changes(metrics: Dict[str, Dict[str, Dict[str, float]]]) -> List[str]:
+    """One sentence per controller: :func:`realistic_comparison`'s ``"no_estimator"``
+    against its ``"realistic"`` numbers."""
+    lines = []
+    for ctl in CONTROLLERS:
+        a, b = metrics[NO_ESTIMATOR][ctl], metrics["realistic"][ctl]
+        ra, rb = a["rms_delta_rate_r_deg_s"], b["rms_delta_rate_r_deg_s"]
+        aa, ab = a["rms_delta_rate_a_deg_s"], b["rms_delta_rate_a_deg_s"]
+        lines.append(
+            f"{ctl}: rms flap rate rudder {ra:.3g} -> {rb:.3g} deg/s ({_ratio(ra, rb):.2g}x lower), "
+            f"aileron {aa:.3g} -> {ab:.3g} deg/s ({_ratio(aa, ab):.2g}x lower); rms heading error "
+            f"{a['rms_heading_error_deg']:.3g} -> {b['rms_heading_error_deg']:.3g} deg, rms roll "
+            f"{a['rms_roll_deg']:.3g} -> {b['rms_roll_deg']:.3g} deg"
+        )
+    return lines
 
 
 def what_changes(metrics: Dict[str, Dict[str, Dict[str, float]]]) -> List[str]:
@@ -214,7 +259,9 @@ def run_realistic(study: Study) -> None:
     """The study's cases and controllers on the realistic plant, in the study's sea
     ``cos2``-spread; fills ``study.realistic`` with ``metrics``, ``verdicts`` and
     ``overall`` like the study's own (:func:`~fshv.studies.paper.case_metrics`,
-    :func:`~fshv.studies.paper.judge`, :func:`~fshv.studies.paper.overall`).
+    :func:`~fshv.studies.paper.judge`, :func:`~fshv.studies.paper.overall`), and
+    ``study.realistic["no_estimator"]`` with the same for the realistic plant without the
+    estimator (``realistic_settings(estimator=False)``).
 
     Parameters
     ----------
@@ -222,7 +269,13 @@ def run_realistic(study: Study) -> None:
         The study, its ideal runs done.
     """
     sea = short_crested(study.sea)
-    settings = realistic_settings()
+    study.realistic = _judged_runs(study, sea, realistic_settings())
+    study.realistic[NO_ESTIMATOR] = _judged_runs(study, sea, realistic_settings(estimator=False))
+
+
+def _judged_runs(study: Study, sea: Sea, settings: Dict[str, Any]) -> Dict[str, Any]:
+    """The study's cases and controllers with ``settings`` in ``sea``: their metrics,
+    verdicts and overall verdicts."""
     metrics: Dict[str, Dict[str, Dict[str, float]]] = {}
     for case in CASES:
         for ctl in CONTROLLERS:
@@ -250,7 +303,7 @@ def run_realistic(study: Study) -> None:
         }
         for claim in CLAIMS
     }
-    study.realistic = {
+    return {
         "metrics": metrics,
         "verdicts": verdicts,
         "overall": {k: overall(list(v.values())) for k, v in verdicts.items()},
@@ -288,7 +341,8 @@ def realistic_section(study: Study) -> List[str]:
     L.append(
         "**Beyond the paper**: not the paper's setting, which the sections above keep. The same cases "
         "on the realistic plant of docs/realistic.md: flap limits `FlapLimits.typical()` "
-        f"(stops {_deg(lim.delta_max)}°, rates {_deg(lim.rate_max)}°/s, rudder/aileron), sensors `Sensors.typical()`, "
+        f"(stops {_deg(lim.delta_max)}°, rates {_deg(lim.rate_max)}°/s, rudder/aileron), sensors `Sensors.typical()` "
+        "read through the slow estimator `Estimator.typical()` (MODEL.md §17, as a real autopilot does), "
         "the study's sea with `cos2` spreading (same Hs, direction, seed), turn limits "
         f"`TYPICAL_TURN_LIMITS` ({', '.join(f'{k} = {math.degrees(v):.4g}°' for k, v in TYPICAL_TURN_LIMITS.items())}, /s and /s²), "
         f"controllers with `delta_max` = the stops and `u_max` = {s['u_max']:g}; sensor noise seed "
@@ -315,17 +369,11 @@ def realistic_section(study: Study) -> List[str]:
         ideal, real = study.overall[claim.key], rz["overall"][claim.key]
         if ideal != real:
             L.append(f"- {claim.text}: {ideal} on the ideal plant, {real} on the realistic one.")
-    at_clamp = [
-        f"{c.key}/{ctl}"
-        for c in CASES
-        for ctl in CONTROLLERS
-        if max(rz["metrics"][c.key][ctl][k] for k in ("max_u_c_r", "max_u_c_a")) >= s["u_max"]
-    ]
+    at_clamp = _at_clamp(rz["metrics"], s["u_max"])
     if at_clamp:
         L.append(
             f"- u_c reaches the controllers' clamp u_max = {s['u_max']:g} in {', '.join(at_clamp)}: "
-            "there the max |u_c| of the amplitude claim is the clamp, not the controller's demand "
-            "(the sensor noise on δ̇ through the fast loop's gain, docs/realistic.md)."
+            "there the max |u_c| of the amplitude claim is the clamp, not the controller's demand."
         )
     div = [
         f"{c.key}/{ctl}"
@@ -335,40 +383,150 @@ def realistic_section(study: Study) -> List[str]:
     ]
     L.append(f"- Diverged on the realistic plant: {', '.join(div) if div else 'none'}.")
     L.append("")
-    L.append("| case | controller | stop r | stop a | rate limit r | rate limit a |")
-    L.append("|---|---|---|---|---|---|")
+    L.append(
+        "| case | controller | stop r | stop a | rate limit r | rate limit a "
+        "| rms δ̇_r (°/s) | rms δ̇_a (°/s) |"
+    )
+    L.append("|---|---|---|---|---|---|---|---|")
     for case in CASES:
         for ctl in CONTROLLERS:
             m = rz["metrics"][case.key][ctl]
             L.append(
                 f"| {case.key} | {ctl} | {fmt(m['stop_fraction_r'])} | {fmt(m['stop_fraction_a'])} "
-                f"| {fmt(m['rate_limit_fraction_r'])} | {fmt(m['rate_limit_fraction_a'])} |"
+                f"| {fmt(m['rate_limit_fraction_r'])} | {fmt(m['rate_limit_fraction_a'])} "
+                f"| {fmt(m['rms_delta_rate_r_deg_s'])} | {fmt(m['rms_delta_rate_a_deg_s'])} |"
             )
-    L.append("")
-    L.append("(shares of the fast substeps at a flap stop / with the rate clamp acting)")
+    L += [
+        "",
+        "(shares of the fast substeps at a flap stop / with the rate clamp acting; rms flap "
+        "rates at the slow ticks)",
+        "",
+    ]
+    L.extend(_estimator_lines(rz, s["u_max"]))
+    return L
+
+
+def _at_clamp(metrics: Dict[str, Dict[str, Dict[str, float]]], u_max: float) -> List[str]:
+    """``case/controller`` of the runs whose max |u_c| reaches ``u_max``."""
+    return [
+        f"{c.key}/{ctl}"
+        for c in CASES
+        for ctl in CONTROLLERS
+        if max(metrics[c.key][ctl][k] for k in ("max_u_c_r", "max_u_c_a")) >= u_max
+    ]
+
+
+#: The metrics of the section's "what the estimator changed" table: (key, column title).
+ESTIMATOR_COLUMNS: Tuple[Tuple[str, str], ...] = (
+    ("rms_delta_rate_r_deg_s", "rms δ̇_r (°/s)"),
+    ("rms_delta_rate_a_deg_s", "rms δ̇_a (°/s)"),
+    ("rms_heading_error_deg", "rms heading error (°)"),
+    ("rms_roll_deg", "rms roll (°)"),
+)
+#: The rejection counts the section sums (the estimator's gate, MODEL.md §18).
+REJECTED = ("rejected_roll", "rejected_yaw", "rejected_roll_rate", "rejected_yaw_rate")
+
+
+def _span(values: List[float], percent: bool) -> str:
+    """Factors ``2.1–2.2×`` or changes ``by −16 % to +12 %`` (one value if they round alike)."""
+    form = "{:+.0f} %" if percent else "{:.2g}"
+    lo, hi = (form.format(v).replace("-", "−") for v in (min(values), max(values)))
+    if percent:
+        return f"by {lo}" if lo == hi else f"by {lo} to {hi}"
+    return f"{lo}×" if lo == hi else f"{lo}–{hi}×"
+
+
+def _estimator_lines(rz: Dict[str, Any], u_max: float) -> List[str]:
+    """The section's "what the estimator changed" paragraph and table: the realistic plant
+    without (``rz["no_estimator"]``) and with the estimator, from their runs."""
+    raw = rz.get(NO_ESTIMATOR)
+    if not raw:
+        return []
+    L = [
+        "**What the estimator changed.** The same runs without the estimator (the sensors "
+        "straight to the controllers, `estimator=None`) → with it:",
+        "",
+    ]
+    L.append(
+        "| case | controller | "
+        + " | ".join(title for _, title in ESTIMATOR_COLUMNS)
+        + " | rejected samples |"
+    )
+    L.append("|---|---|" + "---|" * (len(ESTIMATOR_COLUMNS) + 1))
+    for case in CASES:
+        for ctl in CONTROLLERS:
+            a, b = raw["metrics"][case.key][ctl], rz["metrics"][case.key][ctl]
+            cells = [f"{fmt(a[k])} → {fmt(b[k])}" for k, _ in ESTIMATOR_COLUMNS]
+            rejected = fmt(sum(b[k] for k in REJECTED))
+            L.append(f"| {case.key} | {ctl} | " + " | ".join(cells) + f" | {rejected} |")
+    L += [
+        "",
+        "(without → with the estimator; rejected samples: the slow samples its gate left "
+        "out, all four channels, with no sensor fault injected: false alarms)",
+        "",
+    ]
+    for ctl in CONTROLLERS:
+        runs = [(raw["metrics"][c.key][ctl], rz["metrics"][c.key][ctl]) for c in CASES]
+        rate = [
+            _span([_ratio(a[k], b[k]) for a, b in runs], False)
+            for k in ("rms_delta_rate_r_deg_s", "rms_delta_rate_a_deg_s")
+        ]
+        change = [
+            _span([100.0 * (b[k] / a[k] - 1.0) for a, b in runs], True)
+            for k in ("rms_heading_error_deg", "rms_roll_deg")
+        ]
+        L.append(
+            f"- {ctl}: the estimator lowers the rms rudder rate {rate[0]} and the rms aileron "
+            f"rate {rate[1]} over the {len(CASES)} cases; rms heading error changes "
+            f"{change[0]}, rms roll {change[1]}."
+        )
+    changed = [
+        f"{claim.text}: {raw['overall'][claim.key]} without the estimator, "
+        f"{rz['overall'][claim.key]} with it"
+        for claim in CLAIMS
+        if raw["overall"][claim.key] != rz["overall"][claim.key]
+    ]
+    if changed:
+        L.extend(f"- {line}." for line in changed)
+    else:
+        L.append("- The estimator changes no claim's overall verdict.")
+    before, after = _at_clamp(raw["metrics"], u_max), _at_clamp(rz["metrics"], u_max)
+    L.append(
+        f"- u_c reaches the clamp u_max = {u_max:g} in {len(before)} of "
+        f"{len(CASES) * len(CONTROLLERS)} runs without the estimator, {len(after)} with it."
+    )
     L.append("")
     return L
 
 
-def comparison_table(metrics: Dict[str, Dict[str, Dict[str, float]]]) -> str:
+def comparison_table(
+    metrics: Dict[str, Dict[str, Dict[str, float]]],
+    plants: Sequence[str] = PLANTS,
+    keys: Sequence[str] = DEMO_METRICS,
+) -> str:
     """:func:`realistic_comparison`'s numbers as ``fshv demo --realistic`` prints them: a
-    row per metric of :data:`DEMO_METRICS`, a column per controller and plant.
+    row per metric, a column per controller and plant (``controller/plant``).
 
     Parameters
     ----------
     metrics : dict
         What :func:`realistic_comparison` returned.
+    plants : sequence of str, optional
+        The plants' columns (default :data:`PLANTS`).
+    keys : sequence of str, optional
+        The metrics' rows (default :data:`DEMO_METRICS`).
 
     Returns
     -------
     str
         The table (4 significant digits).
     """
-    cols = [(ctl, plant) for ctl in CONTROLLERS for plant in PLANTS]
-    w = max(len(k) for k in DEMO_METRICS) + 2
-    lines = [" " * w + "".join(f"{f'{c}/{p}':>26}" for c, p in cols)]
-    for k in DEMO_METRICS:
-        lines.append(f"{k:<{w}}" + "".join(f"{metrics[p][c][k]:>26.4g}" for c, p in cols))
+    cols = [(ctl, plant) for ctl in CONTROLLERS for plant in plants]
+    w = max(len(k) for k in keys) + 2
+    cw = max(26, max(len(f"{c}/{p}") for c, p in cols) + 2)
+    lines = [" " * w + "".join(f"{f'{c}/{p}':>{cw}}" for c, p in cols)]
+    for k in keys:
+        lines.append(f"{k:<{w}}" + "".join(f"{metrics[p][c][k]:>{cw}.4g}" for c, p in cols))
     return "\n".join(lines)
 
 
@@ -379,8 +537,9 @@ def demo_realistic(
     hs: float = 1.5,
     seed: int = 1,
 ) -> int:
-    """``fshv demo --realistic``: :func:`realistic_comparison` printed as one table, what
-    changes against the ideal plant, and the realistic runs' plot.
+    """``fshv demo --realistic``: :func:`realistic_comparison` printed as a table of both
+    plants, what changes against the ideal plant, a table of the realistic plant without
+    and with the estimator, what the estimator changes, and the realistic runs' plot.
 
     Parameters
     ----------
@@ -413,12 +572,21 @@ def demo_realistic(
         f"(50 components, seed {seed}), perturbed plant, servo bias d2 = {SERVO_DISTURBANCE} rad/s^2"
     )
     print(
-        "ideal plant: as `fshv demo`; realistic plant: FlapLimits.typical(), Sensors.typical(), "
-        f"cos2 spreading, TYPICAL_TURN_LIMITS, controllers' delta_max = stops, u_max = {s['u_max']:g}\n"
+        "ideal plant: as `fshv demo`; realistic plant: FlapLimits.typical(), Sensors.typical() "
+        "through Estimator.typical(), cos2 spreading, TYPICAL_TURN_LIMITS, controllers' "
+        f"delta_max = stops, u_max = {s['u_max']:g}\n"
     )
     print(comparison_table(metrics))
     print("\nwhat changes against the ideal plant:")
     for line in what_changes(metrics):
+        print(f"  {line}")
+    print(
+        f"\nthe estimator: the realistic plant with the sensors straight to the controllers "
+        f"({NO_ESTIMATOR}) and through Estimator.typical() (realistic)\n"
+    )
+    print(comparison_table(metrics, (NO_ESTIMATOR, "realistic"), ESTIMATOR_METRICS))
+    print("\nwhat the estimator changes:")
+    for line in _what_the_estimator_changes(metrics):
         print(f"  {line}")
     runs[("realistic", "rise_dob")].plot(
         out,
