@@ -273,3 +273,29 @@ def test_main_returns_the_code_instead_of_raising_system_exit(capsys):
 def test_an_api_message_names_its_flag(message, flag):
     assert _common.flag_of(message) == flag
     assert _common.flag_of("invalid seed = -1", {"seed": "--noise-seed"}) == "--noise-seed"
+
+
+def test_the_0_1_names_of_the_cli_and_hil_modules_still_import():
+    from fshv.cli import SAMPLING_SEEDS, demo, montecarlo
+    from fshv.hil import Address
+
+    assert callable(demo) and callable(montecarlo) and SAMPLING_SEEDS > 0
+    assert Address is fshv.hil.server.Address
+
+
+def test_a_port_out_of_range_is_a_usage_error_naming_listen(capsys):
+    assert main(["hil", "--listen", "127.0.0.1:99999"]) == 2
+    last = capsys.readouterr().err.strip().splitlines()[-1]  # after argparse's usage
+    assert last.startswith("fshv hil: error: argument --listen") and "99999" in last, last
+
+
+def test_study_fair_without_feasible_gains_is_a_failed_goal(monkeypatch, capsys):
+    """Exit 1, as fshv tune's: the command ran, its goal failed (2 is a usage error)."""
+    import fshv.studies.fair as fair
+
+    def none_feasible(*a, **k):
+        raise fair.NoFeasibleGains("no feasible gains for rise_dob: relax the constraints")
+
+    monkeypatch.setattr(fair, "fair_study", none_feasible)
+    assert main(["study", "fair", "--no-progress"]) == 1
+    assert "no feasible gains" in capsys.readouterr().err

@@ -140,7 +140,7 @@ def _imports(path: pathlib.Path):
     resolved."""
     rel = path.relative_to(PACKAGE.parent).with_suffix("")
     parts = list(rel.parts)
-    package = parts[:-1] if parts[-1] != "__init__" else parts[:-1]
+    package = parts[:-1]  # a module's package, and a package's own __init__'s too
     if parts[-1] == "__init__":
         parts = parts[:-1]
     for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"))):
@@ -161,6 +161,14 @@ def test_no_private_name_is_imported_from_another_subpackage():
     bad = []
     for path in PACKAGE.rglob("*.py"):
         for module, target, names in _imports(path):
+            if target == "fshv" and module != "fshv":
+                # ``from .. import _x``: the root's private modules (but the core)
+                bad += [
+                    f"{module} imports fshv.{n}"
+                    for n in names
+                    if n.startswith("_") and n != "_core"
+                ]
+                continue
             if not target.startswith("fshv.") or _unit(target) == _unit(module):
                 continue
             if _unit(target) in ("fshv._core", "fshv._util"):
@@ -176,10 +184,20 @@ def test_the_private_name_check_sees_a_violation(tmp_path, monkeypatch):
     fake = tmp_path / "fshv" / "stats"
     fake.mkdir(parents=True)
     (fake / "x.py").write_text("from ..model.params import _Params\nfrom .._core import y\n")
+    (fake / "y.py").write_text("from .. import _compat, _core\n")
     monkeypatch.setattr(sys.modules[__name__], "PACKAGE", tmp_path / "fshv")
     found = list(_imports(fake / "x.py"))
     assert found[0] == ("fshv.stats.x", "fshv.model.params", ["_Params"])
     assert _unit(found[1][1]) == "fshv._core"
+    assert list(_imports(fake / "y.py")) == [("fshv.stats.y", "fshv", ["_compat", "_core"])]
+
+
+def test_no_module_imports_an_old_path():
+    """The package itself imports only the new layout: an old path would reach the
+    root (grimp sees an unknown submodule as the package), where the layer contracts
+    cannot see which layer it meant."""
+    old = [(m, t) for p in PACKAGE.rglob("*.py") for m, t, _ in _imports(p) if _compat.new_home(t)]
+    assert old == []
 
 
 @pytest.mark.parametrize("name", SUBPACKAGES)
@@ -218,10 +236,20 @@ def test_an_old_module_path_is_its_new_home(old):
         module = importlib.import_module(old)
     assert module is importlib.import_module(new)
     assert module.__name__ == new and module.__spec__.name == new
-    if fresh and old not in _compat.SHADOWED:
+    if fresh and old not in _compat.SHADOWED and not old.startswith(_compat.PUBLIC):
         assert any(
             issubclass(w.category, DeprecationWarning) and new in str(w.message) for w in seen
         )
+
+
+def test_the_public_old_names_are_silent():
+    """fshv.paper and fshv.scenarios are names of fshv.__all__: no warning."""
+    code = (
+        "import warnings; warnings.simplefilter('error'); import fshv; "
+        "fshv.paper.reproduce; import fshv.paper.sampling; import fshv.scenarios; "
+        "from fshv.paper.realistic import realistic_settings"
+    )
+    subprocess.run([sys.executable, "-c", code], check=True)
 
 
 def test_importing_an_old_module_keeps_the_function_of_the_same_name():

@@ -13,8 +13,8 @@
 - **Absolute values in docstrings.** ``|φ|`` and ``|1 + L|`` are absolute values, not
   reStructuredText substitutions: a ``|`` in docstring prose (outside literals, doctest
   and literal blocks, line blocks and tables) is escaped.
-- **A class under several names** (``fshv.TuneResult``, ``fshv.tune.TuneResult``) is noted
-  by each page under its canonical name too (``fshv._tune_result.TuneResult``): that alias
+- **A class under several names** (``fshv.TuneResult``, ``fshv.tuning.TuneResult``) is noted
+  by each page under its canonical name too (``fshv.tuning.result.TuneResult``): that alias
   is kept once instead of being reported as a duplicate description.
 """
 

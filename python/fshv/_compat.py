@@ -1,11 +1,13 @@
 """The module paths of fshv 0.1 (one flat folder) as aliases of their new homes.
 
 Pickles name a class by its module (``fshv.params.Gains``, ``fshv.mc_result.
-MonteCarloResult``), and user code and older docs import ``fshv.study_fair``,
-``fshv.comparison`` or ``fshv.scenarios``. An import of an old path is served, lazily, by
-the very module object of its new home (so ``isinstance`` and pickling agree), with a
+MonteCarloResult``), and user code and older docs import ``fshv.study_fair`` or
+``fshv.comparison``. An import of an old path is served, lazily, by the very module
+object of its new home (so ``isinstance`` and pickling agree), with a
 :class:`DeprecationWarning` naming the new path. No file stands at the old paths, so
-the import graph (and ``lint-imports``) sees only the new layout.
+the import graph (and ``lint-imports``) sees only the new layout. Two old names stay
+public and silent, since ``fshv.__all__`` names them: ``fshv.paper`` (the paper's study,
+:mod:`fshv.studies.paper`) and ``fshv.scenarios`` (:mod:`fshv.model.presets`).
 """
 
 from __future__ import annotations
@@ -49,13 +51,25 @@ MOVED = {
 #: ``import fshv.tune`` does not rebind the attribute ``fshv.tune`` to the module.
 SHADOWED = ("fshv.tune", "fshv.operability")
 
+#: Old paths that are public names of ``fshv.__all__``: served without a warning.
+PUBLIC = ("fshv.paper", "fshv.scenarios")
+
+#: Longest first, so that a submodule's own entry wins over its package's.
+_OLD = tuple(sorted(MOVED, key=len, reverse=True))
+
 
 def new_home(name: str) -> Optional[str]:
     """The new module path of an old one, or None when ``name`` did not move."""
-    for old in sorted(MOVED, key=len, reverse=True):
+    if not name.startswith("fshv."):
+        return None  # the finder is asked for every import of the process
+    for old in _OLD:
         if name == old or name.startswith(old + "."):
             return MOVED[old] + name[len(old) :]
     return None
+
+
+def _public(name: str) -> bool:
+    return any(name == p or name.startswith(p + ".") for p in PUBLIC)
 
 
 class _AliasLoader(importlib.abc.Loader):
@@ -78,11 +92,12 @@ class _AliasFinder(importlib.abc.MetaPathFinder):
         new = new_home(fullname)
         if new is None:
             return None
-        warnings.warn(
-            f"{fullname} is a deprecated alias of {new} (the 0.1 layout): import {new}",
-            DeprecationWarning,
-            stacklevel=2,
-        )
+        if not _public(fullname):
+            warnings.warn(
+                f"{fullname} is a deprecated alias of {new} (the 0.1 layout): import {new}",
+                DeprecationWarning,
+                stacklevel=2,
+            )
         return importlib.util.spec_from_loader(fullname, _AliasLoader(new))
 
 

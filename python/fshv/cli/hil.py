@@ -15,6 +15,8 @@ def host_port(text: str) -> str:
     host, _, port = text.rpartition(":")
     if not host or not port.isdigit():
         raise argparse.ArgumentTypeError(f"{text!r} is not HOST:PORT")
+    if int(port) > 65535:
+        raise argparse.ArgumentTypeError(f"invalid port = {port} in {text!r}: must be in 0..=65535")
     return text
 
 

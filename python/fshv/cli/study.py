@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import argparse
 import shlex
+import sys
 import time
 from typing import Any, Dict, List, Optional
 
@@ -186,27 +187,32 @@ def run(a: argparse.Namespace) -> Optional[int]:
     Raises
     ------
     ValueError
-        Invalid options, or no feasible gains (:func:`fshv.cli.main` prints it, returns 2).
+        Invalid options (:func:`fshv.cli.main` prints it, returns 2). No feasible gains
+        is a failed goal, as for ``fshv tune``: a message and exit code 1.
     """
     if a.cmd != "study":
         return None
-    from ..studies.fair import EVEN_GAINS, fair_study
+    from ..studies.fair import EVEN_GAINS, NoFeasibleGains, fair_study
 
     objective, constraints = default_objective()
     t0 = time.perf_counter()
-    fs = fair_study(
-        a.runs,
-        a.trials,
-        a.course,
-        a.duration,
-        objective=objective,
-        constraints=constraints,
-        gains=EVEN_GAINS if a.even_search else None,
-        compare_runs=a.compare_runs,
-        seed=a.seed,
-        workers=a.workers,
-        progress=not a.no_progress,
-    )
+    try:
+        fs = fair_study(
+            a.runs,
+            a.trials,
+            a.course,
+            a.duration,
+            objective=objective,
+            constraints=constraints,
+            gains=EVEN_GAINS if a.even_search else None,
+            compare_runs=a.compare_runs,
+            seed=a.seed,
+            workers=a.workers,
+            progress=not a.no_progress,
+        )
+    except NoFeasibleGains as e:
+        print(f"fshv study fair: {e}", file=sys.stderr)
+        return 1
     text = fair_markdown(fs, a, objective, constraints)
     with open(a.out, "w", encoding="utf-8") as fh:
         fh.write(text)

@@ -19,6 +19,7 @@ from .server import (
     SENSORS,
     U_C,
     VERSION,
+    Address,  # noqa: F401  (a type alias of 0.1's fshv.hil)
     PlantServer,
     decode,
     encode,

@@ -33,6 +33,11 @@ EVEN_GAINS: Dict[str, tuple] = {
 }
 
 
+class NoFeasibleGains(ValueError):
+    """A controller's tuning found no gains that meet the constraints (a ValueError, as
+    before it had a type of its own)."""
+
+
 @dataclass
 class FairStudy:
     """:func:`fair_study`'s result: ``tuned[controller]`` (:class:`~fshv.TuneResult`),
@@ -141,7 +146,7 @@ def fair_study(
         )
         timings[ctl] = time.perf_counter() - t0
         if tuned[ctl].gains is None:
-            raise ValueError(
+            raise NoFeasibleGains(
                 f"no feasible gains for {ctl}: relax the constraints or widen the bounds"
             )
     t0 = time.perf_counter()
@@ -162,4 +167,11 @@ def fair_study(
     return FairStudy(tuned, comparison, timings)
 
 
-__all__ = ["fair_study", "FairStudy", "paper_claims", "judge_claims", "NOT_MEASURED"]
+__all__ = [
+    "fair_study",
+    "FairStudy",
+    "NoFeasibleGains",
+    "paper_claims",
+    "judge_claims",
+    "NOT_MEASURED",
+]
