@@ -13,7 +13,11 @@ matrices ``time_scales`` uses (``fshv._core.slow_jacobian`` for F̄ and B̄). Wh
 - the adaptation of k1 (eq. 44): k1 − k1(0) is quadratic in e2, so to first order k1 is
   held (at k1(0), or the ``k1`` given);
 - flap and command limits (``delta_max``, ``u_max``) and the DOB's clamp: none;
-- the e2(0) of eq. (43): zero from rest, which is where the models start.
+- the e2(0) of eq. (43): zero from rest, which is where the models start;
+- the sensors (MODEL.md §13), delay included, unless the simulator has a slow estimator
+  (§17): then its steady-state filter, with the sensors' delay inside it, is put between
+  the states and the slow controller, as its Tustin equivalent
+  (``fshv/analysis/_estimator.py``); its gating (§18) is left out.
 
 Sign convention of the broken loops: the loop is cut at the servo's input. u_p is what the
 plant servo receives (δ̈ = −a2ᵖ δ̇ + b2ᵖ u_p), u_ctrl what the fast controller commands
@@ -30,6 +34,7 @@ from typing import Any, Dict, Optional
 
 import numpy as np
 
+from . import _estimator
 from ._scales import _loop_blocks, _Setup
 
 #: Input, output and state names of the reference r = [ψ_d, ψ̇_d, ψ̈_d] (rad, rad/s, rad/s²).
@@ -102,7 +107,8 @@ def linearize(
         Gains, the controllers' vessel and servo, the plant's (``plant_vessel``,
         ``plant_servo``) and the reference model (``reference_wn``, ``reference_zeta``)
         come from it (default: ``Simulator()``). Its sampling and limits are not modelled
-        (see the module docstring).
+        (see the module docstring). With an ``estimator``, the loop models below put its
+        filter between the states and the slow controller.
     k1 : float, optional
         RISE gain k1 held in the linearisation (default: ``gains.k1_0``).
     controller : {"rise_dob", "state_feedback"}, optional
@@ -128,7 +134,12 @@ def linearize(
           u_c_r, u_c_a]; its poles are ``time_scales(...)["coupled_poles"]``;
         - ``"loop_rudder"``, ``"loop_aileron"``: L = −(u_p → u_ctrl) broken at one servo
           input, the other loop closed; u_in_* → u_ret_*;
-        - ``"loop_mimo"``: broken at both, [u_in_r, u_in_a] → [u_ret_r, u_ret_a].
+        - ``"loop_mimo"``: broken at both, [u_in_r, u_in_a] → [u_ret_r, u_ret_a];
+        - with an estimator only, ``"estimator"`` (continuous, Tustin) and
+          ``"estimator_discrete"`` (dt = T_s): [phi, psi, p, r, delta_r, delta_a] →
+          [phi_hat, psi_hat, p_hat, r_hat, b_p_hat, b_r_hat], 6 + 6d states (d the slow
+          sensors' delay), which ``slow``, ``course``, ``coupled`` and ``loop_*`` then
+          also carry (24 states for RISE's ``coupled`` at d = 1, 20 for the baseline).
 
     Raises
     ------
@@ -147,6 +158,10 @@ def linearize(
     x1x2 = ["phi", "psi", "p", "r"]
     z2, i2 = np.zeros((2, 2)), np.eye(2)
     out: Dict[str, Any] = {}
+    est = None
+    if sim.estimator is not None:
+        out.update(_estimator.models(sim, ct))
+        est = out["estimator"]
     out["vessel"] = ct.ss(
         lin.a0[:4, :4],
         lin.e[:4],
@@ -190,20 +205,36 @@ def linearize(
     c_slow = np.vstack([np.eye(1, ns, 1), np.eye(1, ns, 0), lin.k_gain])
     d_slow = np.vstack([np.zeros((2, 3)), lin.k_ref])
     slow_out = ["psi", "phi", "delta_cmd_r", "delta_cmd_a"]
-    out["slow"] = ct.ss(
-        lin.a_slow,
-        lin.e @ lin.k_ref + lin.g_ref,
-        c_slow,
-        d_slow,
-        inputs=REFERENCE,
-        outputs=slow_out,
-        states=lin.states,
-        name="slow",
-    )
+    if est is None:
+        out["slow"] = ct.ss(
+            lin.a_slow,
+            lin.e @ lin.k_ref + lin.g_ref,
+            c_slow,
+            d_slow,
+            inputs=REFERENCE,
+            outputs=slow_out,
+            states=lin.states,
+            name="slow",
+        )
+    else:
+        aug = _estimator.augment_slow(lin, est)
+        c_slow = np.vstack([np.eye(2, aug["n"])[::-1], aug["k_gain"]])
+        out["slow"] = ct.ss(
+            aug["a"],
+            aug["b"],
+            c_slow,
+            np.vstack([np.zeros((2, 3)), aug["k_ref"]]),
+            inputs=REFERENCE,
+            outputs=slow_out,
+            states=aug["states"],
+            name="slow",
+        )
     out["course"] = ct.interconnect(
         [out["reference"], out["slow"]], inputs=["psi_c"], outputs=slow_out, name="course"
     )
     blk = _loop_blocks(lin, setup.gains, setup.servo, setup.plant_servo, setup.gains.eps)
+    if est is not None:
+        blk = _estimator.augment_loop(blk, lin, est, setup.gains, setup.servo)
     a, b_p, b_r, c_u, d_ur = blk["a"], blk["b_p"], blk["b_r"], blk["c_u"], blk["d_ur"]
     n = a.shape[0]
     sel = np.zeros((4, n))

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import warnings
 from typing import Any, Dict, List, Optional, Sequence
 
 import numpy as np
@@ -114,6 +115,14 @@ def _fmt(v: Any, spec: str) -> str:
     return spec.format(v)
 
 
+def _on_negative_real_axis(L: Any, w: float) -> bool:
+    """Whether L(jω) is finite and on the negative real axis (to 0.06°)."""
+    with warnings.catch_warnings(), np.errstate(all="ignore"):
+        warnings.simplefilter("ignore")
+        v = complex(np.asarray(L(1j * w)).ravel()[0])
+    return bool(np.isfinite(v) and v.real < 0 and abs(v.imag) <= 1e-3 * abs(v))
+
+
 def loop_margins(L: Any, omega: Optional[Sequence[float]] = None) -> Dict[str, Any]:
     """Margins of one loop transfer L (negative feedback, 1 + L = 0).
 
@@ -155,7 +164,27 @@ def loop_margins(L: Any, omega: Optional[Sequence[float]] = None) -> Dict[str, A
     }
     if L.ninputs == 1 and L.noutputs == 1:
         gm, pm, _sm, wpc, wgc, _wms = ct.stability_margins(L)
-        _, pms, _, _, wgcs, _ = ct.stability_margins(L, returnall=True)
+        gms, pms, _, w180s, wgcs, _ = ct.stability_margins(L, returnall=True)
+        # python-control finds the −180° crossings on L's transfer-function polynomials;
+        # for 20-odd states (the estimator's, or a perturbed plant) their rounding can put
+        # one at ω = 0 although L has a pole there (the servo's integrator: L(0) infinite,
+        # its phase −90°). Each is checked on L itself, and python-control's choice (the
+        # GM nearest 1) made among the rest.
+        poles = np.abs(np.atleast_1d(L.poles()))
+        origin = bool(poles.size) and poles.min() <= 1e-9 * max(1.0, poles.max())
+        ok = [
+            i
+            for i, w in enumerate(w180s)
+            if not (origin and w == 0) and _on_negative_real_axis(L, w)
+        ]
+        if len(ok) < len(w180s):
+            gms, w180s = gms[ok], w180s[ok]
+            finite = np.isfinite(gms)
+            if finite.any():
+                j = int(np.argmin(np.where(finite, np.abs(np.log(gms)), np.inf)))
+                gm, wpc = gms[j], w180s[j]
+            else:
+                gm, wpc = math.inf, nan
         delays = [
             math.radians(p) / x
             for p, x in zip(np.atleast_1d(pms), np.atleast_1d(wgcs))
@@ -200,7 +229,10 @@ def margins(
     loop closed: python-control ``stability_margins`` and the SISO disk margin) and
     ``"mimo"`` (both broken: the balanced MIMO disk margin, ``disk_margins`` with skew 0,
     which needs slycot; without it the row says so in ``note``). The loop is
-    L = −(u_p → u_ctrl), negative feedback (``fshv/analysis/_linear.py``).
+    L = −(u_p → u_ctrl), negative feedback (``fshv/analysis/_linear.py``). With the
+    simulator's ``estimator`` the loops include its filter (:func:`linearize`): a Kalman
+    filter in the loop guarantees no margins (LQG, Doyle 1978), so these are the ones to
+    check (``docs/analysis.md``).
 
     Parameters
     ----------
