@@ -8,10 +8,18 @@
 //! of 1024 so that only the step is timed) and the controller state carries over, as in
 //! a real loop. The limited reference model (MODEL.md §16, typical limits) follows
 //! course commands of ±5 rad, so that its limits act most of the time.
+//!
+//! `SlowEstimator::tick (d = 1, ...)` is one slow tick of the estimator of MODEL.md §17–18
+//! (`correct_and_predict` then `advance`) with `EstimatorParams::TYPICAL`'s delay of one
+//! tick, so that the returned estimate is one RK4 prediction ahead of the kept one, built
+//! as firmware builds it (`from_matrices` with `EstimatorMatrices::TYPICAL`): on the
+//! sweep, whose innovations the gate mostly refuses (the full recursion: gain, Joseph
+//! form, A P Aᵀ + Q), and on quiet measurements the model explains (the steady-state
+//! correction a run spends most of its ticks in).
 use criterion::{criterion_group, criterion_main, Criterion};
 use fshv_core::control::{
-    Dob, FastParams, Gains, Reference, ReferenceModel, Rise, RiseParams, ServoFeedback,
-    StateFeedback, TurnLimits, VesselMeasurement,
+    Dob, EstimatorMatrices, EstimatorParams, FastParams, Gains, Reference, ReferenceModel, Rise,
+    RiseParams, ServoFeedback, SlowEstimator, StateFeedback, TurnLimits, VesselMeasurement,
 };
 use fshv_core::model::{Servo, Vessel};
 use fshv_core::real::c;
@@ -131,6 +139,60 @@ fn bench<T: Real>(cr: &mut Criterion, name: &str) {
         b.iter(|| {
             let i = next();
             black_box(limited.step(black_box(inp.psi_c[i] * big)))
+        })
+    });
+    let new_estimator = || {
+        SlowEstimator::from_matrices(
+            &EstimatorParams::TYPICAL.cast::<T>(),
+            Vessel::TABLE1.cast(),
+            &EstimatorMatrices::TYPICAL.cast(),
+        )
+        .unwrap()
+    };
+    // An estimator that refused a tick would return early and time less than a tick:
+    // these inputs must run error-free far longer than any measurement does. The gate
+    // does not change the work (the correction has no branch on the channels kept).
+    let mut est = new_estimator();
+    for k in 0..100_000 {
+        let i = k % N;
+        est.correct_and_predict(&inp.meas[i]).unwrap();
+        est.advance(&inp.delta_cmd[i]).unwrap();
+    }
+    let mut est = new_estimator();
+    group.bench_function("SlowEstimator::tick (d = 1, full recursion)", |b| {
+        b.iter(|| {
+            let i = next();
+            let out = est.correct_and_predict(black_box(&inp.meas[i]));
+            black_box(est.advance(black_box(&inp.delta_cmd[i])).is_ok());
+            black_box(out)
+        })
+    });
+    // What a run spends most of its ticks on: measurements the model explains (straight
+    // running, innovations of a few µrad), every channel kept, so P⁻ stays P∞ and the
+    // correction is the steady-state one (MODEL.md §17).
+    let quiet: Vec<VesselMeasurement<T>> = inp
+        .meas
+        .iter()
+        .map(|m| VesselMeasurement {
+            roll: m.roll * c(1e-4),
+            yaw: m.yaw * c(1e-4),
+            roll_rate: m.roll_rate * c(1e-4),
+            yaw_rate: m.yaw_rate * c(1e-4),
+        })
+        .collect();
+    let mut est = new_estimator();
+    let zero = Vector2::zeros();
+    for q in &quiet {
+        let out = est.correct_and_predict(q).unwrap();
+        assert_eq!(out.rejected, [false; 4], "the quiet inputs must be kept");
+        est.advance(&zero).unwrap();
+    }
+    group.bench_function("SlowEstimator::tick (d = 1, steady)", |b| {
+        b.iter(|| {
+            let i = next();
+            let out = est.correct_and_predict(black_box(&quiet[i]));
+            black_box(est.advance(black_box(&zero)).is_ok());
+            black_box(out)
         })
     });
     group.finish();

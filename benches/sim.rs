@@ -18,6 +18,14 @@
 //!   threads: runs/s per core and the 2-worker scaling.
 //! - `tick_realistic/*`: the 50-component tick with one addition each (MODEL.md §12 flap
 //!   limits, §13 typical or slow-only sensors, §16 turn limits): their cost per slow tick.
+//! - `tick/{ideal,limits,sensors,sensors+estimator,realistic}`: issue 23's ladder, on the
+//!   50-component tick: the ideal plant; + typical flap limits; + typical sensors (no
+//!   limits); + the typical slow estimator on those sensors (MODEL.md §17); realistic:
+//!   all of these with the typical turn limits, the controllers' limits at the stops
+//!   (`realistic_settings()`: δ_max = the stops, u_max = 1) and the cos² sea;
+//! - `run_60s/sensors_typical` and `run_60s/sensors_typical+estimator`: the 60 s run
+//!   with the typical sensors, without and with the typical estimator (issue 21: the
+//!   estimator may add at most 15 %); the ratio is printed, best of 20 interleaved.
 use criterion::{criterion_group, criterion_main, Criterion};
 use fshv_core::batch::{run_range, BatchSpec, SeaDistribution, Uncertainty};
 use fshv_core::control::TurnLimits;
@@ -25,7 +33,7 @@ use fshv_core::model::VesselModel;
 use fshv_core::plant::{flap_limits::FlapLimits, sensors::SensorSpec};
 use fshv_core::sea::spreading::Spreading;
 use fshv_core::sea::{Components, Spectrum, WaveField};
-use fshv_core::sim::{Engine, RunOptions, SimConfig, Simulator};
+use fshv_core::sim::{Engine, EstimatorConfig, RunOptions, SimConfig, Simulator};
 use std::hint::black_box;
 
 fn sea() -> Components {
@@ -138,12 +146,75 @@ fn benches(c: &mut Criterion) {
         bench_tick(c, name, &Simulator::new(cfg).unwrap(), &field, &o);
     }
 
+    // Issue 23's ladder of per-tick costs, ideal to realistic.
+    let sensors = SimConfig {
+        sensors: SensorSpec::TYPICAL,
+        ..cfg
+    };
+    let estimated = SimConfig {
+        estimator: Some(EstimatorConfig::TYPICAL),
+        ..sensors
+    };
+    let stops = FlapLimits::TYPICAL.delta_max;
+    let realistic = SimConfig {
+        plant_limits: FlapLimits::TYPICAL,
+        delta_max: stops,
+        u_max: Some([1.0; 2]),
+        reference_r_max: TurnLimits::TYPICAL.r_max,
+        reference_a_max: TurnLimits::TYPICAL.a_max,
+        ..estimated
+    };
+    let ladder = [
+        ("tick/ideal", cfg, &field),
+        (
+            "tick/limits",
+            SimConfig {
+                plant_limits: FlapLimits::TYPICAL,
+                ..cfg
+            },
+            &field,
+        ),
+        ("tick/sensors", sensors, &field),
+        ("tick/sensors+estimator", estimated, &field),
+        ("tick/realistic", realistic, &short),
+    ];
+    for (name, cfg, field) in ladder {
+        bench_tick(c, name, &Simulator::new(cfg).unwrap(), field, &o);
+    }
+
     let mut g = c.benchmark_group("run_60s");
     g.sample_size(20);
     g.bench_function("50_components", |b| {
         b.iter(|| black_box(sim.run(&o, black_box(&sea)).unwrap().metrics))
     });
+    let (sim_sensors, sim_estimated) = (
+        Simulator::new(sensors).unwrap(),
+        Simulator::new(estimated).unwrap(),
+    );
+    for (name, s) in [
+        ("sensors_typical", &sim_sensors),
+        ("sensors_typical+estimator", &sim_estimated),
+    ] {
+        g.bench_function(name, |b| {
+            b.iter(|| black_box(s.run(&o, black_box(&sea)).unwrap().metrics))
+        });
+    }
     g.finish();
+    // Issue 21's must-hold, best of 20 each, interleaved so that both see the same load.
+    let (mut t_plain, mut t_est) = (f64::INFINITY, f64::INFINITY);
+    for _ in 0..20 {
+        for (s, best) in [(&sim_sensors, &mut t_plain), (&sim_estimated, &mut t_est)] {
+            let t0 = std::time::Instant::now();
+            black_box(s.run(&o, &sea).unwrap().metrics);
+            *best = best.min(t0.elapsed().as_secs_f64());
+        }
+    }
+    println!(
+        "run_60s typical sensors: {:.2} ms, + estimator {:.2} ms: +{:.1} % (best of 20 each; at most 15 %)",
+        t_plain * 1e3,
+        t_est * 1e3,
+        100.0 * (t_est / t_plain - 1.0)
+    );
 
     let floor = || field.floor_workload();
     let mut g = c.benchmark_group("floor");

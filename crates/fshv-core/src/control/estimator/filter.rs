@@ -35,8 +35,10 @@ pub(super) fn cholesky4<T: Real>(s: &Matrix4<T>) -> core::result::Result<Matrix4
     Ok(l)
 }
 
-/// Solves L Lᵀ X = B by forward and back substitution.
+/// Solves L Lᵀ X = B by forward and back substitution (the four pivots inverted once:
+/// 48 divisions would otherwise sit on the dependent chain of the six columns).
 fn cholesky_solve<T: Real>(l: &Matrix4<T>, b: &Matrix4x6<T>) -> Matrix4x6<T> {
+    let inv: [T; 4] = core::array::from_fn(|i| T::one() / l[(i, i)]);
     let mut x = *b;
     for c in 0..6 {
         for i in 0..4 {
@@ -44,14 +46,14 @@ fn cholesky_solve<T: Real>(l: &Matrix4<T>, b: &Matrix4x6<T>) -> Matrix4x6<T> {
             for k in 0..i {
                 v -= l[(i, k)] * x[(k, c)];
             }
-            x[(i, c)] = v / l[(i, i)];
+            x[(i, c)] = v * inv[i];
         }
         for i in (0..4).rev() {
             let mut v = x[(i, c)];
             for k in i + 1..4 {
                 v -= l[(k, i)] * x[(k, c)];
             }
-            x[(i, c)] = v / l[(i, i)];
+            x[(i, c)] = v * inv[i];
         }
     }
     x
@@ -114,16 +116,19 @@ pub(super) fn innovations<T: Real>(
 }
 
 /// The gain of `kept` and the Joseph-form P⁺ = (I − K H) P (I − K H)ᵀ + K R Kᵀ.
+///
+/// H = [I₄ 0] picks rows, so the congruence needs no 6×6 product: (I − K H) P =
+/// P − K P₀:₄ and M (I − K H)ᵀ = M − M:,₀:₄ Kᵀ, half the multiplications of the dense
+/// form; the two terms are still summed as Joseph's (a congruence plus K R Kᵀ).
 pub(super) fn joseph<T: Real>(
     p: &Matrix6<T>,
     r: &Matrix4<T>,
     kept: [bool; 4],
 ) -> Result<(Matrix6x4<T>, Matrix6<T>)> {
     let k = gain(p, r, kept)?;
-    let mut ikh = Matrix6::identity();
-    ikh.fixed_view_mut::<6, 4>(0, 0)
-        .copy_from(&(Matrix6x4::identity() - k));
-    Ok((k, ikh * p * ikh.transpose() + k * r * k.transpose()))
+    let m = p - k * p.fixed_rows::<4>(0);
+    let congruence = m - m.fixed_columns::<4>(0) * k.transpose();
+    Ok((k, congruence + k * r * k.transpose()))
 }
 
 /// The first non-finite entry, if any, as a `NonFinite` error.

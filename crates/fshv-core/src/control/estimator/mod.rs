@@ -101,6 +101,27 @@ pub struct SlowEstimator<T: Real> {
     /// L∞ and P⁺∞ = (I − L∞H)P∞(I − L∞H)ᵀ + L∞RL∞ᵀ, computed once.
     steady_gain: Matrix6x4<T>,
     p_post_inf: Matrix6<T>,
+    /// [`STEADY_TOL`] times P∞'s largest entry.
+    steady_tol: T,
+}
+
+/// A P Aᵀ + Q of a symmetric P: the upper triangle computed and mirrored, so P⁻ is
+/// exactly symmetric (rounding would leave it asymmetric by ~1e-16 a tick, which would
+/// accumulate into the gate's P⁻_ii over a long run) at 3/4 of the dense product's cost.
+fn propagate<T: Real>(a: &Matrix6<T>, p: &Matrix6<T>, q: &Matrix6<T>) -> Matrix6<T> {
+    let ap = a * p;
+    let mut out = *q;
+    for i in 0..6 {
+        for j in i..6 {
+            let mut v = out[(i, j)];
+            for m in 0..6 {
+                v += ap[(i, m)] * a[(j, m)];
+            }
+            out[(i, j)] = v;
+            out[(j, i)] = v;
+        }
+    }
+    out
 }
 
 /// A P⁻ within this relative distance of P∞ (max entry) is P∞: the Riccati recursion
@@ -123,6 +144,7 @@ impl<T: Real> SlowEstimator<T> {
             steady: true,
             steady_gain,
             p_post_inf,
+            steady_tol: c::<T>(STEADY_TOL) * m.p_inf.amax(),
             par: *par,
             model: VesselModel::new(nominal)?,
             m: *m,
@@ -271,7 +293,6 @@ impl<T: Real> SlowEstimator<T> {
         finite("delta_hat[1] (aileron)", delta_hat[1])?;
         let (mut x, mut p, mut head, mut len) = (self.x, self.p, self.head, self.len);
         let mut steady = self.steady;
-        let mut hist = self.hist;
         if self.k >= self.par.delay {
             // over δ̂_j: δ̂_k itself when there is no delay, else the oldest stored, over
             // which step 2 has just predicted the kept estimate (`ahead`)
@@ -284,23 +305,20 @@ impl<T: Real> SlowEstimator<T> {
             if self.steady {
                 p = self.m.p_inf; // P⁺∞ propagates to P∞
             } else {
-                let a = &self.m.a_d;
-                p = a * p * a.transpose() + self.m.q_d;
-                // Rounding leaves P⁻ asymmetric by ~1e-16 a tick; symmetrising stops
-                // that from accumulating into the gate's P⁻_ii over a long run.
-                p = (p + p.transpose()) * c::<T>(0.5);
+                p = propagate(&self.m.a_d, &p, &self.m.q_d);
                 filter::finite_state("estimator covariance (overflowed)", p.as_slice())?;
-                if (p - self.m.p_inf).amax() <= c::<T>(STEADY_TOL) * self.m.p_inf.amax() {
+                if (p - self.m.p_inf).amax() <= self.steady_tol {
                     p = self.m.p_inf;
                     steady = true;
                 }
             }
         }
+        // nothing fails past here: the history is written in place (no copy of its ring)
         if self.par.delay > 0 {
-            hist[(head + len) % MAX_DELAY] = *delta_hat;
+            self.hist[(head + len) % MAX_DELAY] = *delta_hat;
             len += 1;
         }
-        (self.x, self.p, self.hist, self.head, self.len) = (x, p, hist, head, len);
+        (self.x, self.p, self.head, self.len) = (x, p, head, len);
         self.steady = steady;
         self.k = self.k.saturating_add(1);
         self.corrected_k = false;
