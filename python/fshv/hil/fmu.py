@@ -38,7 +38,9 @@ def build_fmu(
     dest : str or Path
         Output directory (created).
     simulator : Simulator, optional
-        The plant and its fast loop; default ``Simulator()``.
+        The plant and its fast loop; default ``Simulator()``. Its ``estimator``
+        (MODEL.md §17) is ignored, with a ``UserWarning`` the first time in a process:
+        the FMU is the plant, and on the rig the estimator runs in the firmware.
     duration : float, optional
         Longest simulated time the FMU runs, s.
     sea : Sea, optional
@@ -69,13 +71,14 @@ def build_fmu(
     except ImportError as e:  # pragma: no cover - the [fmu] extra is in [test]
         raise ImportError("building an FMU needs pythonfmu: pip install fshv[fmu]") from e
     from .. import _core
-    from .server import _sea_arg
+    from .server import _plant_config, _sea_arg
 
     sim = Simulator() if simulator is None else simulator
     core_sea = _sea_arg(sea)
     components = None if core_sea is None else [list(map(float, a)) for a in core_sea]
     cfg = {
-        "config": sim.config(),
+        # the FMU is the plant: the estimator (MODEL.md §17) runs in the firmware
+        "config": _plant_config(sim, "FMU"),
         "duration": float(duration),
         "components": components,
         "servo_disturbance": plain_values(servo_disturbance),  # JSON: no NumPy arrays

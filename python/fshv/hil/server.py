@@ -20,6 +20,7 @@ from __future__ import annotations
 
 import operator
 import struct
+import warnings
 import zlib
 from typing import Any, Dict, Mapping, Optional, Sequence, Tuple, Union
 
@@ -141,6 +142,29 @@ def decode(data: bytes) -> Tuple[int, int, Tuple[float, ...]]:
     return kind, seq, values
 
 
+#: The warning :class:`PlantServer` and :func:`~fshv.hil.build_fmu` give, once per process
+#: each, when handed a simulator with an estimator (MODEL.md §17): the plant has none.
+_ESTIMATOR_IGNORED = (
+    "the simulator's estimator is ignored: the {what} is the plant; on the rig the "
+    "estimator runs in the firmware"
+)
+#: Who has said so already in this process ("HIL server", "FMU").
+_ESTIMATOR_WARNED: set = set()
+
+
+def _plant_config(sim: Simulator, what: str) -> Dict[str, Any]:
+    """``sim``'s configuration for the plant side (the HIL server, the FMU): without its
+    estimator, which belongs to the firmware; says so once per process per ``what``
+    (explicitly once, whatever the warning filters)."""
+    cfg = sim.config()
+    if cfg.get("estimator") is not None:
+        cfg["estimator"] = None
+        if what not in _ESTIMATOR_WARNED:
+            _ESTIMATOR_WARNED.add(what)
+            warnings.warn(_ESTIMATOR_IGNORED.format(what=what), UserWarning, stacklevel=3)
+    return cfg
+
+
 def _sea_arg(sea: Optional[Sea]) -> Any:
     if sea is not None and not isinstance(sea, Sea):
         raise TypeError(f"sea must be a fshv.Sea or None, got {type(sea).__name__}")
@@ -161,6 +185,8 @@ class PlantServer:
     With the simulator's ``sensors`` (MODEL.md §13) the frames carry what the
     instruments measure, the noise keyed by ``seed`` as in :meth:`Simulator.run`: the
     lock-stepped session then equals ``simulator.run(..., seed=seed)`` bit for bit.
+    The server is the plant: a simulator's ``estimator`` (MODEL.md §17) is ignored, with
+    a ``UserWarning`` the first time in a process (on the rig it runs in the firmware).
 
     Parameters
     ----------
@@ -226,7 +252,7 @@ class PlantServer:
         self.simulator = sim
         self.rate = rate
         self._core = _core.PlantServer(
-            sim.config(),
+            _plant_config(sim, "HIL server"),
             duration,
             host,
             port,

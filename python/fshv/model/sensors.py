@@ -27,7 +27,8 @@ _FAULT_ARITY = {"dropout": 3, "stuck": 3, "spike": 4}
 
 def _faults_dict(value: Any) -> "types.MappingProxyType[str, Tuple[tuple, ...]]":
     """A read-only ``{channel: ((kind, t0, t1[, offset]), ...)}`` of plain floats; the
-    Rust core checks the windows' times (and each error names the window)."""
+    Rust core checks the windows' times (its errors name the channel and the bound,
+    ``sensors.faults.yaw_rate.t0``)."""
     if value is None:
         value = {}
     if not isinstance(value, Mapping):

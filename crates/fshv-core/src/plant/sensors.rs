@@ -327,6 +327,13 @@ impl SensorSpec {
         let slow =
             |v: &[Option<f64>; 8]| -> [f64; 4] { core::array::from_fn(|i| v[i].unwrap_or(0.0)) };
         let d = self.delay[0].unwrap_or(0);
+        // the estimator's own check would name estimator.delay: the user set the sensors'
+        check(
+            "sensors.delay.roll",
+            d as f64,
+            d <= crate::control::estimator::MAX_DELAY,
+            "at most 16 ticks with an estimator (its delay history is a fixed array)",
+        )?;
         for (i, name) in [
             "sensors.delay.yaw",
             "sensors.delay.roll_rate",
