@@ -569,3 +569,17 @@ def test_the_fmu_ignores_the_estimator_and_says_so_once(tmp_path):
         warnings.simplefilter("always")
         build_fmu(tmp_path / "b", sim, duration=1.0)
     assert [w for w in caught if "estimator" in str(w.message)] == []
+
+
+def test_run_client_says_once_it_flies_without_the_estimator():
+    from fshv.hil import PlantServer, run_client
+    from fshv.hil import server as hil_server
+
+    hil_server._ESTIMATOR_WARNED.difference_update({"HIL client", "HIL server"})
+    sim = fshv.Simulator(sensors=fshv.Sensors.typical(), estimator=fshv.Estimator.typical())
+    with pytest.warns(UserWarning, match="HIL server is the plant"):
+        server = PlantServer(sim, duration=0.05, rate="slow")
+    with server:
+        with pytest.warns(UserWarning, match="run_client flies the simulator's controllers"):
+            run_client(server.address, sim, course_deg=10.0, rate="slow")
+        server.wait()

@@ -404,6 +404,15 @@ def run_client(
     """
 
     host, port = address
+    if simulator.estimator is not None and "HIL client" not in _ESTIMATOR_WARNED:
+        _ESTIMATOR_WARNED.add("HIL client")
+        warnings.warn(
+            "run_client flies the simulator's controllers on the measurements without its "
+            "estimator (the Rust HIL client has none; examples/firmware_loop.rs --hil runs "
+            "the estimator as firmware does)",
+            UserWarning,
+            stacklevel=2,
+        )
     return _core.hil_client(host, port, simulator.config(), course_rad(course_deg), rate, timeout)
 
 
