@@ -40,6 +40,7 @@ pub fn wrap_pi<T: Real>(x: T) -> T {
 /// How many periods `dt` fit in `x` (both > 0): ⌈x / dt⌉, but within 1e-9 of a whole
 /// number that number, so that a time given in round seconds (10 s at T_s = 0.01 s)
 /// lands on its tick whatever the division's rounding.
+#[cfg(feature = "std")] // f64::round and ceil are std's; only the simulator counts ticks
 pub fn whole_periods(x: f64, dt: f64) -> usize {
     let q = x / dt;
     let r = q.round();
