@@ -583,3 +583,40 @@ def test_run_client_says_once_it_flies_without_the_estimator():
         with pytest.warns(UserWarning, match="run_client flies the simulator's controllers"):
             run_client(server.address, sim, course_deg=10.0, rate="slow")
         server.wait()
+
+
+def test_a_window_starting_just_after_zero_spares_tick_zero():
+    """t0 > 0: tick 0 (which starts the reference and the filter) is never in a window,
+    however close to 0 a t0 is."""
+    s = fshv.Sensors(faults={"yaw": [("dropout", 1e-12, 1.0)]})
+    for est in (None, fshv.Estimator.typical()):
+        tr = fshv.Simulator(sensors=s, estimator=est).run(10.0, 2.0)
+        assert not tr.diverged and np.isfinite(tr.measured.yaw[0])
+        assert np.isnan(tr.measured.yaw[1:100]).all() and np.isfinite(tr.measured.yaw[100:]).all()
+
+
+def test_only_a_faulty_sample_is_held_and_only_without_an_estimator():
+    """A slow-controller error that no fault caused ends the run (MODEL.md §18): with the
+    gate off, a 20 rad roll spike drives the estimate to where B̄ is singular; a dropout
+    on another channel at the same time must not turn that into held ticks."""
+    spike = [("spike", 1.0, 1.2, 20.0)]
+    for faults in ({"roll": spike}, {"roll": spike, "yaw_rate": [("dropout", 0.5, 3.0)]}):
+        sim = fshv.Simulator(
+            sensors=fshv.Sensors(faults=faults), estimator=fshv.Estimator(gate=math.inf)
+        )
+        tr = sim.run(10.0, 3.0)
+        assert tr.diverged and "slow controller" in tr.diverged_reason, tr.diverged_reason
+        assert tr.diverged_at < 1.2 and tr.metrics()["held_ticks_slow"] == 0.0
+    # without an estimator the dropout alone is held, tick by tick
+    alone = fshv.Simulator(sensors=fshv.Sensors(faults={"yaw_rate": [("dropout", 0.5, 3.0)]}))
+    assert alone.run(10.0, 3.0).metrics()["held_ticks_slow"] == 250.0
+
+
+def test_windows_in_another_order_are_the_same_sensors():
+    a = fshv.Sensors(faults={"yaw_rate": [("dropout", 5.0, 6.0), ("stuck", 1.0, 2.0)]})
+    b = fshv.Sensors(faults={"yaw_rate": [("stuck", 1.0, 2.0), ("dropout", 5.0, 6.0)]})
+    assert a == b and hash(a) == hash(b) and a.to_dict() == b.to_dict()
+    with pytest.raises(TypeError, match=r"sensors\.faults\.yaw_rate\[0\] must be a tuple"):
+        fshv.Sensors(faults={"yaw_rate": [{"kind": "dropout"}]})
+    with pytest.raises(ValueError, match=r"sigma_b must have 2 entries \(roll, yaw\)"):
+        fshv.Estimator(sigma_b=(0.1, 0.1, 0.1))

@@ -27,21 +27,19 @@ Pair = Tuple[float, float]
 
 
 def _pair(name: str, value: Any) -> Pair:
-    """A per-surface value as a (rudder, aileron) tuple of floats (a number means both)."""
+    """A per-surface value as a (rudder, aileron) tuple of floats (a number means both;
+    the estimator's ``sigma_b`` is a (roll, yaw) pair)."""
+    what = "(roll, yaw)" if name.endswith("sigma_b") else "(rudder, aileron)"
     if is_real(value):
         return (float(value), float(value))
     if isinstance(value, (str, bytes)):
-        raise TypeError(f"{name} must be a number or a pair (rudder, aileron), got {value!r}")
+        raise TypeError(f"{name} must be a number or a pair {what}, got {value!r}")
     try:
         items = list(value)
     except TypeError:
-        raise TypeError(
-            f"{name} must be a number or a pair (rudder, aileron), got {value!r}"
-        ) from None
+        raise TypeError(f"{name} must be a number or a pair {what}, got {value!r}") from None
     if len(items) != 2:
-        raise ValueError(
-            f"{name} must have 2 entries (rudder, aileron), got {len(items)}: {value!r}"
-        )
+        raise ValueError(f"{name} must have 2 entries {what}, got {len(items)}: {value!r}")
     out = []
     for i, v in enumerate(items):
         if not is_real(v):

@@ -47,12 +47,12 @@ def _faults_dict(value: Any) -> "types.MappingProxyType[str, Tuple[tuple, ...]]"
         windows: List[tuple] = []
         for i, f in enumerate(items):
             at = f"sensors.faults.{ch}[{i}]"
-            if isinstance(f, (str, bytes)) or not hasattr(f, "__len__") or len(f) == 0:
+            if not isinstance(f, (tuple, list)) or len(f) == 0:
                 raise TypeError(
                     f"{at} must be a tuple (kind, t0, t1) or ('spike', t0, t1, offset), got {f!r}"
                 )
             kind = f[0]
-            if kind not in _FAULT_ARITY:
+            if not isinstance(kind, str) or kind not in _FAULT_ARITY:
                 raise ValueError(
                     f"unknown fault kind {kind!r} in {at}: one of {', '.join(_FAULT_ARITY)}"
                 )
@@ -66,7 +66,8 @@ def _faults_dict(value: Any) -> "types.MappingProxyType[str, Tuple[tuple, ...]]"
             names = ("t0", "t1", "offset")
             windows.append((kind, *(real(f"{at}.{n}", v) for n, v in zip(names, f[1:]))))
         if windows:
-            out[ch] = tuple(windows)
+            # in time order: the same windows given in another order are the same sensors
+            out[ch] = tuple(sorted(windows, key=lambda w: (w[1], w[2])))
     return types.MappingProxyType(out)
 
 

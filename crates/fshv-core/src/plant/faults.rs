@@ -172,9 +172,11 @@ impl FaultLine {
     /// counts as that tick, so that t0 = 10 s with T_s = 0.01 s starts at tick 1000.
     pub fn new(faults: &FaultList, slow_dt: f64) -> Self {
         let tick = |t: f64| crate::real::whole_periods(t, slow_dt) as u64;
+        // t0 > 0, so tick 0 is never in a window, however close to 0 a t0 rounds
+        let first = |t0: f64| tick(t0).max(1);
         let mut windows: [Vec<(u64, u64, FaultKind)>; 4] = Default::default();
         for f in faults.as_slice() {
-            windows[f.channel].push((tick(f.t0), tick(f.t1), f.kind));
+            windows[f.channel].push((first(f.t0), tick(f.t1), f.kind));
         }
         for w in &mut windows {
             w.sort_by_key(|&(k0, _, _)| k0);

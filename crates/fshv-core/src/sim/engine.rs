@@ -306,9 +306,15 @@ impl<'a, T: Real> Engine<'a, T> {
                 self.last_slow = Some(s);
                 s
             }
-            // MODEL.md §18: only a fault makes a measurement non-finite; the loop holds
-            // its last command, as firmware does (the estimator leaves such samples out)
-            Err(_) if !measured.iter().all(|v| v.is_finite()) && self.last_slow.is_some() => {
+            // MODEL.md §18: only a fault makes a measurement non-finite; without an
+            // estimator (which leaves such samples out) the slow controller refuses it
+            // and the loop holds its last command, as firmware does; any other error, or
+            // one with an estimator, ends the run as before
+            Err(crate::Error::NonFinite { .. })
+                if self.estimator.is_none()
+                    && !measured.iter().all(|v| v.is_finite())
+                    && self.last_slow.is_some() =>
+            {
                 self.held_ticks += 1;
                 self.last_slow.unwrap_or_else(|| unreachable!())
             }

@@ -27,8 +27,9 @@
 //!
 //! The first call of a run (tick 0) starts at x⁻ = [y_0, 0, 0], P⁻ = P∞.
 //!
-//! Every error leaves the estimator as it was: the engine holds its last command as for
-//! any refused tick, and still calls `advance` (refused too when the correction was).
+//! Every error leaves the estimator as it was. What to do then is the caller's: the
+//! simulator's engine ends the run (as for any controller error); firmware may hold its
+//! last command (examples/firmware_loop.rs does, and resets the estimator).
 //! A finite but absurd δ̂ is accepted; if it sends the estimate where every later
 //! prediction overflows, only [`SlowEstimator::reset`] restarts it.
 //!
@@ -103,6 +104,9 @@ pub struct SlowEstimator<T: Real> {
     p_post_inf: Matrix6<T>,
     /// [`STEADY_TOL`] times P∞'s largest entry.
     steady_tol: T,
+    /// P∞ is the fixed point of the given A_d, Q_d, R (checked at construction): only
+    /// then may the steady-state correction stand in for the recursion.
+    fixed_point: bool,
 }
 
 /// A P Aᵀ + Q of a symmetric P: the upper triangle computed and mirrored, so P⁻ is
@@ -140,8 +144,15 @@ impl<T: Real> SlowEstimator<T> {
         par.validate()?;
         m.validate()?;
         let (steady_gain, p_post_inf) = filter::joseph(&m.p_inf, &m.r, [true; 4])?;
+        // constants that do not solve the DARE (hand-typed, or of other sensors) are
+        // used as a start only: the recursion then runs every tick, as MODEL.md §17 has
+        // it, and converges to the true fixed point
+        let tol = c::<T>(1e-9).max(T::default_epsilon() * c::<T>(1e3));
+        let residual = (propagate(&m.a_d, &p_post_inf, &m.q_d) - m.p_inf).amax();
+        let fixed_point = residual <= tol * m.p_inf.amax();
         Ok(Self {
-            steady: true,
+            steady: fixed_point,
+            fixed_point,
             steady_gain,
             p_post_inf,
             steady_tol: c::<T>(STEADY_TOL) * m.p_inf.amax(),
@@ -185,7 +196,7 @@ impl<T: Real> SlowEstimator<T> {
         self.k = 0;
         self.corrected_k = false;
         self.ahead = SVector::zeros();
-        self.steady = true;
+        self.steady = self.fixed_point;
     }
 
     /// The parameters.
@@ -307,7 +318,7 @@ impl<T: Real> SlowEstimator<T> {
             } else {
                 p = propagate(&self.m.a_d, &p, &self.m.q_d);
                 filter::finite_state("estimator covariance (overflowed)", p.as_slice())?;
-                if (p - self.m.p_inf).amax() <= self.steady_tol {
+                if self.fixed_point && (p - self.m.p_inf).amax() <= self.steady_tol {
                     p = self.m.p_inf;
                     steady = true;
                 }

@@ -155,3 +155,28 @@ fn empty_kept_set_changes_nothing_and_masking_zeros_the_left_out_columns() {
 
 #[cfg(feature = "std")]
 mod std_side;
+
+/// Constants that do not solve the DARE (here P∞ = I for A = I, Q = 1e-4 I, R = 1e-2 I)
+/// start the recursion, never the steady-state shortcut: K moves off the given P∞'s
+/// towards the true fixed point's.
+#[test]
+fn matrices_off_the_fixed_point_run_the_recursion() {
+    let mut e = plain(0);
+    assert!(!e.steady && !e.fixed_point);
+    let k0 = e.gain([true; 4]).unwrap()[(0, 0)];
+    for _ in 0..500 {
+        e.correct_and_predict(&meas([0.0; 4])).unwrap();
+        e.advance(&Vector2::zeros()).unwrap();
+    }
+    let k = e.gain([true; 4]).unwrap()[(0, 0)];
+    assert!(
+        !e.steady,
+        "never snapped to a P∞ that is not the fixed point"
+    );
+    assert!(
+        k0 > 0.9 && k < 0.2,
+        "K00 {k0} -> {k}: converged away from the given P∞"
+    );
+    e.reset();
+    assert!(!e.steady);
+}

@@ -87,11 +87,19 @@ fn p_inf_solves_the_dare_and_is_symmetric_positive_definite() {
     }
 }
 
+/// MODEL.md §17: started at P∞, the time-varying filter is the steady-state one while
+/// every channel is kept. With the steady-state shortcut off (and no snap back to P∞),
+/// the Joseph update and A P Aᵀ + Q run every tick: K must stay L∞ to rounding.
 #[test]
 fn all_kept_gate_off_gives_the_steady_gain_on_every_tick() {
     for d in [0, 1] {
         let par = scaled(1.0, d, f64::INFINITY);
         let mut e = est(&par);
+        assert!(
+            e.steady && e.fixed_point,
+            "the computed matrices solve the DARE"
+        );
+        (e.steady, e.steady_tol) = (false, -1.0); // the recursion, every tick
         let l_inf = e.steady_gain().unwrap();
         let mut truth = Truth::new(e.matrices(), 3);
         let (mut worst, mut asym) = (0.0f64, 0.0f64);
@@ -107,6 +115,11 @@ fn all_kept_gate_off_gives_the_steady_gain_on_every_tick() {
         }
         eprintln!(
             "d = {d}: max |K − L∞| / |L∞| over 3000 ticks {worst:e}; max asymmetry of P⁺ {asym:e}"
+        );
+        assert!(!e.steady, "the shortcut stayed off");
+        assert!(
+            worst > 0.0,
+            "the recursion ran: K is L∞ to rounding, not exactly"
         );
         assert!(worst < 1e-9, "{worst:e}");
         assert!(asym < 1e-12, "{asym:e}");
