@@ -10,10 +10,28 @@ Prints, on this machine:
    checked against the Rust run's to 1e-6 rad first, so both compute the same thing;
 2. the throughput of a 2-worker Monte Carlo batch over a 1-worker one (the same runs,
    best of 2 each, and bitwise the same results);
-3. the memory (RSS) that 10,000 metrics-only runs add to the process.
+3. the memory (RSS) that 10,000 metrics-only runs add to the process;
+4. issue 23's figures (``--issue23-only`` prints these alone): the CPU time
+   (``time.process_time``, minimum of ``--issue23-repeat`` interleaved runs) of one 60 s run
+   (60° turn, Hs 1.5 m ITTC towards 30°, 50 components, seed 1, RISE + DOB) on the ideal
+   plant (``fshv.Simulator()``) and on the realistic configuration
+   (``fshv.studies.paper.realistic.realistic_settings()``: typical flap limits, sensors,
+   estimator and turn limits, the controllers' limits at the stops) in the ``cos2``
+   short-crested sea of the same Hs, direction, seed and components, without swell, and
+   their ratio (issue 23's aim: at most 1.5); the runs per second per core of a
+   ``fshv.monte_carlo`` batch of each (``--issue23-batch`` runs of 60 s at Hs 1.5 m, 50
+   components, any direction, ``workers=1``, CPU time, best of 3 interleaved) and their
+   ratio, realistic / ideal (aim: at least 0.65); and the Python / Rust ratio of each run
+   (aim: at most 1.05), against ``examples/profile_run N realistic-time`` (thread CPU
+   time, best of N) run as a subprocess in turns with the Python rounds. The Rust binary
+   is ``target/release/examples/profile_run`` (``--rust-bin``; ``--build-rust`` builds it
+   first with cargo); without it that ratio is skipped. Both sides' rms heading errors
+   are compared, so that they are known to be the same runs. The Python runs keep two
+   slow samples (``decimate=6000``), the nearest to ``profile_run``'s metrics-only runs
+   (``--issue23-decimate 1``: the full log).
 
-``--quick`` shrinks the batch sizes (for a smoke test); the figures in docs/performance.md
-come from the default settings.
+``--quick`` shrinks the batch sizes and repeats (a smoke test, under a minute); the
+figures in docs/performance.md come from the default settings.
 """
 
 from __future__ import annotations
@@ -22,8 +40,11 @@ import argparse
 import gc
 import math
 import os
+import re
+import subprocess
 import sys
 import time
+from pathlib import Path
 
 # Single-threaded means single-threaded: NumPy's BLAS pool would otherwise spin on the
 # cores the Rust runs use (seen as blas_thread_server in a profile).
@@ -33,6 +54,7 @@ for _v in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
 import numpy as np  # noqa: E402
 
 import fshv  # noqa: E402
+from fshv.studies.paper.realistic import realistic_settings  # noqa: E402
 
 G = 9.81
 
@@ -285,8 +307,156 @@ def memory_for_runs(n_runs: int) -> dict:
     return {"runs": len(r), "added_mb": (after - before) / 1e6}
 
 
+# Issue 23: the realistic configuration against the ideal one, and Python against Rust.
+ROOT = Path(__file__).resolve().parents[1]
+COURSE, DURATION, HS, N_COMPONENTS, SEA_SEED, DIRECTION = 60.0, 60.0, 1.5, 50, 1, 30.0
+
+
+def issue23_plants():
+    """The two configurations of issue 23: name, simulator, sea of its runs, batch sea."""
+    sea = fshv.Sea(HS, direction_deg=DIRECTION, n_components=N_COMPONENTS, seed=SEA_SEED)
+    short = fshv.Sea(
+        HS, direction_deg=DIRECTION, n_components=N_COMPONENTS, seed=SEA_SEED, spreading="cos2"
+    )
+    return [
+        ("ideal", fshv.Simulator(), sea, fshv.SeaDistribution(hs=HS, n_components=N_COMPONENTS)),
+        (
+            "realistic",
+            fshv.Simulator(**realistic_settings()),
+            short,
+            fshv.SeaDistribution(hs=HS, n_components=N_COMPONENTS, spreading="cos2"),
+        ),
+    ]
+
+
+def cpu_time(fn) -> float:
+    t0 = time.process_time()
+    fn()
+    return time.process_time() - t0
+
+
+def default_rust_bin() -> Path:
+    target = Path(os.environ.get("CARGO_TARGET_DIR", ROOT / "target"))
+    if not target.is_absolute():
+        target = ROOT / target
+    return target / "release" / "examples" / "profile_run"
+
+
+def rust_round(binary: Path, runs: int) -> dict:
+    """One ``profile_run runs realistic-time``: best ms and rms heading error of each."""
+    out = subprocess.run(
+        [str(binary), str(runs), "realistic-time"], check=True, capture_output=True, text=True
+    ).stdout
+    best = re.search(r"best ([0-9.]+) / ([0-9.]+) ms", out)
+    rms = re.search(r"ideal ([-+0-9.eE]+) deg, realistic ([-+0-9.eE]+) deg", out)
+    if not (best and rms and "thread CPU time" in out):
+        raise SystemExit(f"unexpected output of {binary}:\n{out}")
+    return {
+        "ideal": float(best.group(1)) * 1e-3,
+        "realistic": float(best.group(2)) * 1e-3,
+        "rms": {"ideal": float(rms.group(1)), "realistic": float(rms.group(2))},
+    }
+
+
+def issue23_figures(
+    repeat: int, rounds: int, batch_runs: int, batch_repeat: int, decimate: int, rust_bin
+) -> dict:
+    plants = issue23_plants()
+    run = {
+        name: (lambda sim=sim, sea=sea: sim.run(COURSE, DURATION, sea=sea, decimate=decimate))
+        for name, sim, sea, _ in plants
+    }
+    rms = {}
+    for name, fn in run.items():  # warm up, and the runs' rms heading errors
+        tr = fn()
+        if tr.diverged:
+            raise SystemExit(f"the {name} run diverged")
+        rms[name] = tr.metrics()["rms_heading_error_deg"]
+    best = {name: math.inf for name in run}
+    rust = {"ideal": math.inf, "realistic": math.inf} if rust_bin else None
+    rust_rms = None
+    for _ in range(rounds):  # Python and Rust rounds in turns, both see the same load
+        for _ in range(repeat):
+            for name, fn in run.items():
+                best[name] = min(best[name], cpu_time(fn))
+        if rust_bin:
+            r = rust_round(rust_bin, repeat)
+            rust_rms = r["rms"]
+            for name in rust:
+                rust[name] = min(rust[name], r[name])
+    batch, diverged = {}, {}
+    for name, sim, _, dist in plants:
+        fshv.monte_carlo(2, COURSE, 5.0, sea=dist, simulator=sim, workers=1, progress=False)
+        batch[name] = math.inf
+    for _ in range(batch_repeat):
+        for name, sim, _, dist in plants:
+            out = []
+            t = cpu_time(
+                lambda sim=sim, dist=dist, out=out: out.append(
+                    fshv.monte_carlo(
+                        batch_runs,
+                        COURSE,
+                        DURATION,
+                        sea=dist,
+                        simulator=sim,
+                        workers=1,
+                        progress=False,
+                    )
+                )
+            )
+            batch[name] = min(batch[name], t)
+            diverged[name] = out[0].n_diverged
+    return {
+        "run": best,
+        "rms": rms,
+        "rust": rust,
+        "rust_rms": rust_rms,
+        "same_runs": rust_rms == rms if rust_bin else None,
+        "batch": batch,
+        "batch_runs": batch_runs,
+        "diverged": diverged,
+    }
+
+
+def print_issue23(f: dict, label: str = "4.") -> None:
+    run, batch, rust = f["run"], f["batch"], f["rust"]
+    rate = {k: f["batch_runs"] / v for k, v in batch.items()}
+    r_run = run["realistic"] / run["ideal"]
+    r_batch = rate["realistic"] / rate["ideal"]
+
+    def met(ok):
+        return "met" if ok else "not met"
+
+    print(
+        f"{label} issue 23, one 60 s run from Python (CPU time, min of interleaved runs): "
+        f"ideal {run['ideal'] * 1e3:.2f} ms, realistic {run['realistic'] * 1e3:.2f} ms"
+    )
+    print(f"   realistic / ideal run: {r_run:.2f}x (aim <= 1.5: {met(r_run <= 1.5)})")
+    print(
+        f"   batch of {f['batch_runs']} x 60 s, workers=1 (CPU time, best of interleaved): "
+        f"ideal {rate['ideal']:.1f} runs/s per core, realistic {rate['realistic']:.1f} "
+        f"(diverged: {f['diverged']['ideal']}, {f['diverged']['realistic']})"
+    )
+    print(
+        f"   realistic / ideal batch throughput: {r_batch:.2f}x (aim >= 0.65: {met(r_batch >= 0.65)})"
+    )
+    if rust is None:
+        print(f"   Python / Rust: skipped (no {default_rust_bin()}; --build-rust builds it)")
+        return
+    for k in ("ideal", "realistic"):
+        q = run[k] / rust[k]
+        print(
+            f"   Python / Rust, {k}: {run[k] * 1e3:.2f} / {rust[k] * 1e3:.2f} ms = {q:.3f}x "
+            f"(aim <= 1.05: {met(q <= 1.05)})"
+        )
+    same = "yes" if f["same_runs"] else f"NO (Python {f['rms']}, Rust {f['rust_rms']})"
+    print(f"   the same runs in both (rms heading error equal): {same}")
+
+
 def main(argv=None) -> int:
-    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p = argparse.ArgumentParser(
+        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
     p.add_argument(
         "--numpy-seconds", type=float, default=5.0, help="simulated seconds of the timed NumPy run"
     )
@@ -296,13 +466,71 @@ def main(argv=None) -> int:
     p.add_argument(
         "--memory-runs", type=int, default=10_000, help="metrics-only runs of the memory check"
     )
+    p.add_argument(
+        "--issue23-repeat",
+        type=int,
+        default=15,
+        help="interleaved 60 s runs of each plant per round (Python, and profile_run's N)",
+    )
+    p.add_argument(
+        "--issue23-rounds",
+        type=int,
+        default=3,
+        help="rounds of Python runs and a profile_run, in turns (minimum over all)",
+    )
+    p.add_argument(
+        "--issue23-batch", type=int, default=64, help="60 s runs of each plant's batch (workers=1)"
+    )
+    p.add_argument(
+        "--issue23-decimate",
+        type=int,
+        default=6000,
+        help="decimate of the Python runs (6000: two samples, the nearest to metrics only)",
+    )
+    p.add_argument(
+        "--issue23-only", action="store_true", help="only issue 23's figures (section 4)"
+    )
+    p.add_argument(
+        "--rust-bin",
+        type=Path,
+        default=None,
+        help="the release build of examples/profile_run (default target/release/examples/profile_run)",
+    )
+    p.add_argument(
+        "--build-rust",
+        action="store_true",
+        help="cargo build --release -p fshv-core --example profile_run first",
+    )
     p.add_argument("--quick", action="store_true", help="small sizes, for a smoke test")
     a = p.parse_args(argv)
     if a.quick:
         a.numpy_seconds, a.batch_runs, a.memory_runs = 1.0, 8, 200
+        a.issue23_repeat, a.issue23_rounds, a.issue23_batch = 5, 1, 16
     print(
         f"fshv {fshv.__version__}, Python {sys.version.split()[0]}, numpy {np.__version__}, {os.cpu_count()} CPUs"
     )
+    if a.build_rust:
+        subprocess.run(
+            ["cargo", "build", "--release", "-p", "fshv-core", "--example", "profile_run"],
+            cwd=ROOT,
+            check=True,
+        )
+    rust_bin = a.rust_bin or default_rust_bin()
+    if not rust_bin.exists():
+        if a.rust_bin is not None:
+            raise SystemExit(f"--rust-bin {rust_bin}: no such file")
+        rust_bin = None
+    if a.issue23_only:
+        f = issue23_figures(
+            a.issue23_repeat,
+            a.issue23_rounds,
+            a.issue23_batch,
+            1 if a.quick else 3,
+            a.issue23_decimate,
+            rust_bin,
+        )
+        print_issue23(f)
+        return 0
     s = speedup_vs_numpy(
         a.numpy_seconds, repeat=3 if a.quick else 10, numpy_repeat=1 if a.quick else 3
     )
@@ -318,6 +546,15 @@ def main(argv=None) -> int:
     )
     m = memory_for_runs(a.memory_runs)
     print(f"3. {m['runs']} metrics-only runs add {m['added_mb']:.1f} MB to the process (RSS)")
+    f = issue23_figures(
+        a.issue23_repeat,
+        a.issue23_rounds,
+        a.issue23_batch,
+        1 if a.quick else 3,
+        a.issue23_decimate,
+        rust_bin,
+    )
+    print_issue23(f)
     return 0
 
 
