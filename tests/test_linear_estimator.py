@@ -158,11 +158,17 @@ def test_step_with_the_estimator_matches_the_simulator(record_property):
         # the roll of a turn (0.001–0.003°) comes from the servo: "course" has none for
         # the baseline, whose feedback linearisation decouples the axes
         assert d["max_roll_error_deg"] < 0.1 * d["roll_peak_lin_deg"], controller
-    # the typical sensors (noise on every channel, the run's fixed default seed): the
-    # noise is what differs, 0.4 % of a 10° change
-    d = an.step_comparison(fshv.Simulator(sensors=TYPICAL, estimator=LINEAR_EST), 10.0, 30.0)
-    record_property("yaw_error_rel_10deg_typical", d["yaw_error_rel"])
-    assert d["yaw_error_rel"] < 0.01, d["yaw_error_rel"]
+    # the typical sensors (noise on every channel, the encoders' quantum): over 8 noise
+    # seeds the run differs from the linear model by 0.35-1.2 % of a 10° change (0.6 % on
+    # average: one draw is no measure of it), and still by 0.3 % with a tenth of the noise
+    # (the quantised flap encoders and δ̇ noise the linear model has not)
+    sim = fshv.Simulator(sensors=TYPICAL, estimator=LINEAR_EST)
+    errs = [an.step_comparison(sim, 10.0, 30.0, seed=s)["yaw_error_rel"] for s in range(8)]
+    record_property("yaw_error_rel_10deg_typical", errs)
+    assert np.mean(errs) < 0.01 and max(errs) < 0.015, errs
+    quiet = TYPICAL.replace(noise={k: 0.1 * v for k, v in TYPICAL.noise.items()})
+    d = an.step_comparison(sim.replace(sensors=quiet), 10.0, 30.0)
+    assert d["yaw_error_rel"] < 0.005, d["yaw_error_rel"]
 
 
 def test_measured_loop_with_the_estimator_lags_the_linear_one_by_the_hold():

@@ -195,6 +195,7 @@ def step_comparison(
     *,
     model: str = "course",
     k1: Optional[float] = None,
+    seed: int = 0,
 ) -> Dict[str, Any]:
     """A course change in the simulator next to the linear model's response.
 
@@ -211,6 +212,9 @@ def step_comparison(
         ``"coupled"``: the whole linear loop behind it.
     k1 : float, optional
         k1 held in the linear model (default ``gains.k1_0``).
+    seed : int, optional
+        Keys the simulated run's sensor noise (:meth:`Simulator.run`'s ``seed``; no
+        effect without sensors).
 
     Returns
     -------
@@ -246,7 +250,7 @@ def step_comparison(
             name="course_coupled",
         )
     assert set(REFERENCE) <= set(models["reference"].output_labels)
-    tr = sim.run(float(course_deg), float(duration))
+    tr = sim.run(float(course_deg), float(duration), seed=seed)
     if tr.diverged:
         raise RuntimeError(f"the simulated course change diverged at t = {tr.diverged_at:g} s")
     psi_c = math.radians(float(course_deg))
