@@ -9,9 +9,8 @@ Which names are public is read from the package itself, never listed here:
 - a module object exported in one of those ``__all__`` that defines ``__all__`` itself
   (``fshv.studies.paper``, ``fshv.model.presets``) is a namespace too, under its own name.
 
-Names starting with ``_`` are skipped. A module that sets ``__deprecated__`` to a true value
-(the project's convention for a module kept only as an alias of a moved one) is skipped
-too, both as a namespace and as a module object in an ``__all__``. A name in several
+Names starting with ``_`` are skipped (the old module paths are import aliases with no
+file, so the walk never meets them). A name in several
 ``__all__`` gets a page under each namespace, as NumPy documents ``numpy.mean``. A module
 object exported under another name than its own (``fshv.paper`` is
 ``fshv.studies.paper``) gets a short page under that name pointing to its own.
@@ -45,10 +44,6 @@ KIND_TITLES = [
 ]
 
 
-def _deprecated(module: types.ModuleType) -> bool:
-    return bool(getattr(module, "__deprecated__", False))
-
-
 def namespaces() -> Dict[str, types.ModuleType]:
     """The documented namespaces, by full name: the package, every public submodule (or
     subpackage) defining ``__all__``, and every module object that one of those exports
@@ -60,7 +55,7 @@ def namespaces() -> Dict[str, types.ModuleType]:
         if info.name.startswith("_"):
             continue
         module = importlib.import_module(f"{PACKAGE}.{info.name}")
-        if hasattr(module, "__all__") and not _deprecated(module):
+        if hasattr(module, "__all__"):
             out[module.__name__] = module
     for ns in list(out):
         _exported_modules(out, out[ns])
@@ -93,15 +88,7 @@ def aliases() -> Dict[str, str]:
 
 
 def _public(module: types.ModuleType) -> List[str]:
-    names = []
-    for name in module.__all__:
-        if name.startswith("_"):
-            continue
-        obj = getattr(module, name)
-        if isinstance(obj, types.ModuleType) and _deprecated(obj):
-            continue
-        names.append(name)
-    return names
+    return [name for name in module.__all__ if not name.startswith("_")]
 
 
 def public_names() -> Dict[str, List[str]]:

@@ -9,7 +9,7 @@ import os
 import time
 from typing import Any, Dict, Optional, Sequence
 
-from ..batch.montecarlo import SeaDistribution, Uncertainty, monte_carlo
+from ..batch.montecarlo import monte_carlo
 from ..batch.store import stored_runs
 from ..model.presets import SERVO_DISTURBANCE, perturbed_plant
 from ..model.sea import Sea
@@ -206,10 +206,7 @@ def montecarlo(a: argparse.Namespace) -> int:
     ValueError, TypeError
         When an option is invalid (:func:`fshv.cli.main` prints it and returns 2).
     """
-    sea = SeaDistribution(
-        hs=a.hs, direction_deg=a.direction, spectrum=a.spectrum, n_components=a.n_components
-    )
-    unc = Uncertainty(vessel=a.uncertainty, servo=a.servo_uncertainty)
+    sea, unc = common.sea_distribution(a), common.uncertainty(a)
     sims = [common.controller_spec(n) for n in common.CONTROLLERS] if a.compare else [a.controller]
     print(
         f"fshv montecarlo: {a.runs} runs of a {a.course:g} deg course change, {a.duration:g} s; Hs {a.hs} m, "

@@ -6,7 +6,6 @@ import argparse
 import time
 from typing import Any, Dict, Optional, Tuple
 
-from ..batch.montecarlo import SeaDistribution, Uncertainty
 from . import _common as common
 from ._common import CONTROLLERS, controller_spec
 
@@ -126,16 +125,6 @@ def add_parsers(sub: Any) -> None:
     _draw_options(o, runs=16, course=0.0, per="grid cell")
 
 
-def _uncertainty(a: argparse.Namespace) -> Uncertainty:
-    return Uncertainty(vessel=a.uncertainty, servo=a.servo_uncertainty)
-
-
-def _sea(a: argparse.Namespace) -> SeaDistribution:
-    return SeaDistribution(
-        hs=a.hs, direction_deg=a.direction, spectrum=a.spectrum, n_components=a.n_components
-    )
-
-
 def run(a: argparse.Namespace) -> Optional[int]:
     """Runs a statistical subcommand; None if ``a.cmd`` is not one of them.
 
@@ -177,8 +166,8 @@ def _tune(a: argparse.Namespace) -> int:
         a.runs,
         a.course,
         a.duration,
-        sea=_sea(a),
-        uncertainty=_uncertainty(a),
+        sea=common.sea_distribution(a),
+        uncertainty=common.uncertainty(a),
         objective=objective,
         constraints=dict(a.constraint),
         trials=a.trials,
@@ -216,8 +205,8 @@ def _compare(a: argparse.Namespace) -> int:
         a.runs,
         a.course,
         a.duration,
-        sea=_sea(a),
-        uncertainty=_uncertainty(a),
+        sea=common.sea_distribution(a),
+        uncertainty=common.uncertainty(a),
         seed=a.seed,
         workers=a.workers,
         metrics=metrics,
@@ -249,7 +238,7 @@ def _operability(a: argparse.Namespace) -> int:
         duration=a.duration,
         seed=a.seed,
         workers=a.workers,
-        uncertainty=_uncertainty(a),
+        uncertainty=common.uncertainty(a),
         spectrum=a.spectrum,
         n_components=a.n_components,
         progress=not a.no_progress,
