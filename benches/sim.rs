@@ -26,11 +26,18 @@
 //! - `run_60s/sensors_typical` and `run_60s/sensors_typical+estimator`: the 60 s run
 //!   with the typical sensors, without and with the typical estimator (issue 21: the
 //!   estimator may add at most 15 %); the ratio is printed, best of 20 interleaved.
+//! - `sensors/84_normals`: the sensor model's cost per slow tick alone, the typical
+//!   sensors' `slow` once and `fast` 20 times on fixed inputs: 84 standard normals
+//!   (drawn or, for a channel without noise, drawn and discarded; issue 23: at most 300
+//!   ns in all).
 use criterion::{criterion_group, criterion_main, Criterion};
 use fshv_core::batch::{run_range, BatchSpec, SeaDistribution, Uncertainty};
 use fshv_core::control::TurnLimits;
 use fshv_core::model::VesselModel;
-use fshv_core::plant::{flap_limits::FlapLimits, sensors::SensorSpec};
+use fshv_core::plant::{
+    flap_limits::FlapLimits,
+    sensors::{SensorSpec, Sensors},
+};
 use fshv_core::sea::spreading::Spreading;
 use fshv_core::sea::{Components, Spectrum, WaveField};
 use fshv_core::sim::{Engine, EstimatorConfig, RunOptions, SimConfig, Simulator};
@@ -87,6 +94,22 @@ fn benches(c: &mut Criterion) {
             })
         });
     }
+
+    // The sensor model's tick: 4 slow + 20 × 4 fast normals.
+    let mut sensors = Sensors::new(&SensorSpec::TYPICAL, 1, 0.01).unwrap();
+    let (y, z) = ([0.01, 0.5, -0.02, 0.003], [0.02, -0.01, 0.1, -0.05]);
+    c.bench_function("sensors/84_normals", |b| {
+        b.iter(|| {
+            let mut acc = sensors.slow(black_box(y));
+            for _ in 0..20 {
+                let m = sensors.fast(black_box(z));
+                for (a, v) in acc.iter_mut().zip(m) {
+                    *a += v;
+                }
+            }
+            black_box(acc)
+        })
+    });
 
     // One tick, and the same tick in calm water (what the rest of the scheme costs).
     let o = options(60.0);
