@@ -50,3 +50,17 @@ pub fn whole_periods(x: f64, dt: f64) -> usize {
         q.ceil() as usize
     }
 }
+
+/// Whether the running CPU has AVX2 (the wave sums and the sensors' normals then use
+/// their AVX2 builds, which give the portable builds' bits: no fused multiply-add).
+#[cfg(feature = "std")] // runtime detection is std's
+pub(crate) fn has_avx2() -> bool {
+    #[cfg(target_arch = "x86_64")]
+    {
+        std::arch::is_x86_feature_detected!("avx2")
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    {
+        false
+    }
+}

@@ -18,4 +18,6 @@
 pub mod faults;
 pub mod flap_limits;
 #[cfg(feature = "std")]
+mod noise;
+#[cfg(feature = "std")]
 pub mod sensors;
