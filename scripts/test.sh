@@ -37,6 +37,8 @@ cargo clippy -p fshv-core --no-default-features --all-targets --quiet -- -D warn
 
 step "Rust tests (std), rustdoc without warnings"
 cargo test --workspace --exclude fshv-py --quiet
+# the sensors' 10^7 normals (KS, 4σ tail, correlations): ignored unoptimised, run here
+cargo test -p fshv-core --release --quiet --test normals
 RUSTDOCFLAGS="-D warnings" cargo doc --workspace --no-deps --quiet
 
 step "Rust tests without std (what firmware builds)"

@@ -335,8 +335,11 @@ def test_a_stuck_gyro_is_not_caught_by_gating(sea, controller):
         f"off); without the estimator final heading {math.degrees(raw.yaw[-1]):.2f}°, max "
         f"|e_ψ| {np.abs(heading_error_deg(raw)).max():.2f}°, max |δ̇_R| "
         f"{mr['max_delta_rate_r_deg_s']:.0f} °/s, held {mr['held_ticks_slow']:.0f}"
+        + (f", diverged at {raw.diverged_at:.2f} s" if raw.diverged else "")
     )
-    assert not tr.diverged and not raw.diverged
+    # with the estimator the run completes; without it, whether the stuck rate makes the
+    # loop diverge depends on the noise's draw (rise_dob's does for some seeds)
+    assert not tr.diverged
     # the stuck samples get in first: the compass is left out before any of them is
     assert first_compass < first_gyro and first_compass < 11.0
     assert not rej[window, 3].all()  # the gate never isolates the stuck gyro

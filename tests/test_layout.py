@@ -311,7 +311,12 @@ def test_pickles_of_release_0_1_load():
     )
     assert objs["simulator"] == sim
     fresh = sim.run(30, 2, sea=fshv.Sea(1.0, 0, 10, seed=2), seed=4)
-    np.testing.assert_array_equal(objs["trajectory"].yaw, fresh.yaw)
+    # the run has sensors, whose noise 0.3.0 draws from other generators (CHANGELOG.md):
+    # the pickled trajectory is 0.1.0's run, on the same time grid and close to this one
+    old = objs["trajectory"]
+    np.testing.assert_array_equal(old.t, fresh.t)
+    np.testing.assert_allclose(old.yaw, fresh.yaw, rtol=0, atol=2e-3)
+    assert np.abs(old.yaw - fresh.yaw).max() > 0  # … but not the same noise
     r = objs["mc_result"]
     assert isinstance(r, fshv.MonteCarloResult) and isinstance(objs["comparison"], fshv.Comparison)
     again = fshv.monte_carlo(

@@ -5,15 +5,49 @@ use fshv_core::plant::sensors::{
     SensorSpec, Sensors, CHANNELS, FAST_STREAM, MAX_DELAY, N_SLOW, SLOW_STREAM,
 };
 use fshv_core::Error;
-use rand::{RngExt, SeedableRng};
-use rand_chacha::ChaCha8Rng;
+use rand::{Rng, SeedableRng};
+use rand_xoshiro::Xoshiro256PlusPlus;
 
 const DEG: f64 = core::f64::consts::PI / 180.0;
 
-/// The documented normal: Box–Muller, cosine branch, from u1 then u2.
-fn std_normal(rng: &mut ChaCha8Rng) -> f64 {
-    let (u1, u2) = (rng.random::<f64>(), rng.random::<f64>());
-    (-2.0 * (1.0 - u1).ln()).sqrt() * (2.0 * core::f64::consts::PI * u2).cos()
+/// The documented stream `stream` of `seed`, `blocks` × 8 normals, with std's ln, cos
+/// and sin: four xoshiro256++ lanes (lane 0 `seed_from_u64(seed)` long-jumped `stream`
+/// times, each next lane one `jump()` on), two steps a block, Box–Muller on each lane's
+/// pair, the 4 cosine branches then the 4 sine branches.
+fn documented(seed: u64, stream: u32, blocks: usize) -> Vec<f64> {
+    let mut rng = Xoshiro256PlusPlus::seed_from_u64(seed);
+    for _ in 0..stream {
+        rng.long_jump();
+    }
+    let mut lanes: Vec<Xoshiro256PlusPlus> = (0..4)
+        .map(|_| {
+            let lane = rng.clone();
+            rng.jump();
+            lane
+        })
+        .collect();
+    let one_m = |x: u64| f64::from_bits((x >> 12) | 0x3ff0_0000_0000_0000);
+    let mut z = Vec::new();
+    for _ in 0..blocks {
+        let a: Vec<u64> = lanes.iter_mut().map(|l| l.next_u64()).collect();
+        let b: Vec<u64> = lanes.iter_mut().map(|l| l.next_u64()).collect();
+        let pair = |i: usize| {
+            let r = (-2.0 * (2.0 - one_m(a[i])).ln()).sqrt();
+            (r, 2.0 * core::f64::consts::PI * (one_m(b[i]) - 1.0))
+        };
+        z.extend((0..4).map(|i| pair(i).0 * pair(i).1.cos()));
+        z.extend((0..4).map(|i| pair(i).0 * pair(i).1.sin()));
+    }
+    z
+}
+
+fn assert_close(got: &[f64], want: &[f64]) {
+    assert_eq!(got.len(), want.len());
+    for (i, (g, w)) in got.iter().zip(want).enumerate() {
+        // fdlibm's ln and kernels and an exact angle reduction against std's: ≤ 1e-15
+        // for normals below 9 in magnitude
+        assert!((g - w).abs() <= 2e-15, "normal {i}: {g} against {w}");
+    }
 }
 /// A slowly varying true signal of each channel.
 fn truth(n: usize) -> [f64; 4] {
@@ -169,17 +203,75 @@ fn the_seed_alone_decides_and_the_streams_are_independent() {
 
 #[test]
 fn the_streams_are_the_documented_ones() {
+    // σ = 1 everywhere, nothing else: each sample is its normals
     let mut s = Sensors::new(&spec_with(1.0, 0.0), 21, 0.01).unwrap();
-    let mut rng = ChaCha8Rng::seed_from_u64(21);
-    rng.set_stream(SLOW_STREAM);
-    let z: Vec<f64> = (0..4).map(|_| std_normal(&mut rng)).collect();
-    assert_eq!(s.slow([0.0; 4]).to_vec(), z);
-    let mut rng = ChaCha8Rng::seed_from_u64(21);
-    rng.set_stream(FAST_STREAM);
-    let u1 = rng.random::<f64>();
-    let u2 = rng.random::<f64>();
-    let z0 = (-2.0 * (1.0 - u1).ln()).sqrt() * (2.0 * core::f64::consts::PI * u2).cos();
-    assert_eq!(s.fast([0.0; 4])[0], z0);
+    let (mut slow, mut fast) = (Vec::new(), Vec::new());
+    for _ in 0..100 {
+        slow.extend(s.slow([0.0; 4]));
+        fast.extend(s.fast([0.0; 4]));
+        fast.extend(s.fast([0.0; 4]));
+    }
+    assert_close(&slow, &documented(21, SLOW_STREAM, 50));
+    assert_close(&fast, &documented(21, FAST_STREAM, 100));
+    // a channel of σ zero takes its normal unused: the others keep theirs
+    let mut spec = spec_with(1.0, 0.0);
+    spec.noise[0] = Some(0.0);
+    let mut s = Sensors::new(&spec, 21, 0.01).unwrap();
+    let want = documented(21, SLOW_STREAM, 50);
+    for k in 0..100 {
+        let y = s.slow([0.0; 4]);
+        assert_eq!(y[0], 0.0);
+        assert_close(&y[1..], &want[4 * k + 1..4 * k + 4]);
+    }
+}
+
+/// Pearson's correlation of two equally long series.
+fn correlation(a: &[f64], b: &[f64]) -> f64 {
+    let n = a.len() as f64;
+    let (ma, mb) = (a.iter().sum::<f64>() / n, b.iter().sum::<f64>() / n);
+    let (mut sab, mut saa, mut sbb) = (0.0, 0.0, 0.0);
+    for (x, y) in a.iter().zip(b) {
+        sab += (x - ma) * (y - mb);
+        saa += (x - ma) * (x - ma);
+        sbb += (y - mb) * (y - mb);
+    }
+    sab / (saa * sbb).sqrt()
+}
+
+#[test]
+fn the_streams_and_the_seeds_are_uncorrelated() {
+    // 4 × 25,000 draws per stream: under independence each correlation has standard
+    // error 1/√m; all must lie within 5 of them (tests/normals.rs does it on 10⁷)
+    let ticks = 25_000;
+    let noise = |seed: u64| -> (Vec<f64>, Vec<f64>) {
+        let mut s = Sensors::new(&spec_with(1.0, 0.0), seed, 0.01).unwrap();
+        let (mut slow, mut fast) = (Vec::new(), Vec::new());
+        for _ in 0..ticks {
+            slow.extend(s.slow([0.0; 4]));
+            fast.extend(s.fast([0.0; 4]));
+        }
+        (slow, fast)
+    };
+    let (slow, fast) = noise(11);
+    let (slow12, fast12) = noise(12);
+    let bound = 5.0 / ((4 * ticks) as f64).sqrt();
+    for (what, r) in [
+        ("slow vs fast", correlation(&slow, &fast)),
+        ("seed 11 vs 12, slow", correlation(&slow, &slow12)),
+        ("seed 11 vs 12, fast", correlation(&fast, &fast12)),
+        ("slow 11 vs fast 12", correlation(&slow, &fast12)),
+        (
+            "slow lag 1",
+            correlation(&slow[1..], &slow[..slow.len() - 1]),
+        ),
+        // the cosine and the sine branch of one pair (normals i and i + 4 of a block)
+        (
+            "slow lag 4",
+            correlation(&slow[4..], &slow[..slow.len() - 4]),
+        ),
+    ] {
+        assert!(r.abs() < bound, "correlation {what}: {r} (bound {bound})");
+    }
 }
 
 #[test]

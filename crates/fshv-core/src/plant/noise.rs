@@ -23,7 +23,6 @@
 //! s = f/(2 + f), < 1 ulp), sin x and cos x fdlibm's kernels on [−π/4, π/4] (< 1 ulp).
 //! Every operation is an IEEE one (no fused multiply-add), so the AVX2 build used on
 //! CPUs that have it gives the portable build's bits.
-#![cfg_attr(not(test), allow(dead_code))] // the sensors take it up in the next commit
 use rand::SeedableRng;
 use rand_xoshiro::Xoshiro256PlusPlus;
 

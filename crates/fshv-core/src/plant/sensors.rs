@@ -12,23 +12,22 @@
 //!
 //! true value → delay → + bias + noise → quantise. One standard normal z_n is drawn per
 //! channel per sample, in channel order, whether or not σ_c is zero, so changing one σ
-//! never shifts another channel's noise. z = √(−2 ln(1 − u1)) cos(2π u2), Box–Muller
-//! (cosine branch only, unclamped) from two uniforms u1 then u2 = `rng.random::<f64>()`
-//! (rand's 53-bit `(next_u64 >> 11) · 2⁻⁵³`). The slow and fast channels have their own
-//! streams: `ChaCha8Rng::seed_from_u64(noise_seed)` with `set_stream(`[`SLOW_STREAM`]`)`
-//! and `set_stream(`[`FAST_STREAM`]`)`. These stream numbers (2⁶³, 2⁶³ + 1) differ from
-//! the sea's phases (stream 0) and from a batch's run streams (index < 2⁴⁰), so a number
-//! used both as a noise seed and as a sea or batch seed never gives the same draws.
+//! never shifts another channel's noise. The slow and fast channels have their own
+//! streams of normals, [`SLOW_STREAM`] and [`FAST_STREAM`] of the noise seed: sample n of
+//! a group takes its stream's normals 4n … 4n + 3, one per channel in channel order. How a
+//! stream is made (four xoshiro256++ lanes, Box–Muller with both branches, eight normals
+//! a block) is in the `noise` module's documentation; its generators are unrelated to the
+//! ChaCha8 streams of the sea's phases and of a batch's draws, so a number used both as a
+//! noise seed and as a sea or batch seed never gives related draws.
 //! A zero or absent bias or σ is not added (a zero added to −0.0 would change its sign
 //! bit), so a neutral channel measures its state bit for bit. Two shortcuts change no
-//! value: a channel whose σ is zero advances its stream by the two uniforms without the
-//! transform, and a group (slow or fast) whose channels are all neutral draws nothing,
-//! its stream being read by nothing else.
+//! value: a channel whose σ is zero takes its normal without using it, and a group (slow
+//! or fast) whose channels are all neutral draws nothing, its stream being read by
+//! nothing else.
 use super::faults::{FaultLine, FaultList};
+use super::noise::Normals;
 use crate::control::EstimatorParams;
 use crate::error::{check, Result};
-use rand::{RngExt, SeedableRng};
-use rand_chacha::ChaCha8Rng;
 
 /// Channel names, slow (0..4) then fast (4..8): the keys of the Python `Sensors` dicts.
 pub const CHANNELS: [&str; 8] = [
@@ -43,10 +42,11 @@ pub const CHANNELS: [&str; 8] = [
 ];
 /// Number of slow channels (the first ones of [`CHANNELS`]).
 pub const N_SLOW: usize = 4;
-/// ChaCha8 stream of the slow channels' noise.
-pub const SLOW_STREAM: u64 = 1 << 63;
-/// ChaCha8 stream of the fast channels' noise.
-pub const FAST_STREAM: u64 = (1 << 63) + 1;
+/// Stream of the slow channels' noise: the noise seed's xoshiro256++ state, long-jumped
+/// this many times (2¹⁹² steps each).
+pub const SLOW_STREAM: u32 = 0;
+/// Stream of the fast channels' noise (see [`SLOW_STREAM`]).
+pub const FAST_STREAM: u32 = 1;
 /// Longest delay accepted, samples (bounds the delay lines' memory).
 pub const MAX_DELAY: usize = 1_000_000;
 
@@ -178,8 +178,10 @@ impl SensorSpec {
 #[derive(Debug, Clone)]
 pub struct Sensors {
     spec: SensorSpec,
-    slow_rng: ChaCha8Rng,
-    fast_rng: ChaCha8Rng,
+    /// The slow and the fast channels' normals.
+    normals: [Normals; 2],
+    /// What the slow and the fast group's channels add, from `spec`.
+    chain: [Chain; 2],
     /// Delay lines of all channels, channel c at `start[c]..start[c] + d_c + 1`.
     line: Vec<f64>,
     start: [usize; 8],
@@ -194,25 +196,79 @@ pub struct Sensors {
     faults: Option<FaultLine>,
 }
 
-/// A standard normal from two uniforms (Box–Muller, cosine branch).
-#[inline]
-fn std_normal(rng: &mut ChaCha8Rng) -> f64 {
-    let (u1, u2) = (rng.random::<f64>(), rng.random::<f64>());
-    (-2.0 * (1.0 - u1).ln()).sqrt() * (2.0 * core::f64::consts::PI * u2).cos()
+/// One group's (slow or fast) chains after the delay, channel by channel: + bias, + σ z,
+/// then quantised; laid out so that the four channels are one vector operation each
+/// (the choices per channel are bit masks, not branches).
+#[derive(Debug, Clone, Copy)]
+struct Chain {
+    /// b, or −0.0 where absent or zero: x + (−0.0) is x bit for bit, −0.0 included.
+    bias: [f64; 4],
+    sigma: [f64; 4],
+    /// All ones where σ is set and not zero; elsewhere −0.0 is added instead of σ z
+    /// (σ·z = ±0 could flip a −0.0).
+    noisy: [u64; 4],
+    /// q, or 1 where absent (the quotient is then computed and not used).
+    quantum: [f64; 4],
+    /// All ones where a quantum is set.
+    quantised: [u64; 4],
+    /// d + 1 of each channel: its delay line's length (1: no delay).
+    len: [usize; 4],
+    /// Some channel of the group has a delay.
+    delayed: bool,
 }
 
-/// Draws [`std_normal`]'s two uniforms without the transform (for a channel whose σ is
-/// zero: the stream advances exactly as if the normal were drawn).
-#[inline]
-fn skip_normal(rng: &mut ChaCha8Rng) {
-    rng.random::<f64>();
-    rng.random::<f64>();
+/// a where `mask` is all ones, b where it is zero.
+#[inline(always)]
+fn select(mask: u64, a: f64, b: f64) -> f64 {
+    f64::from_bits((a.to_bits() & mask) | (b.to_bits() & !mask))
 }
 
-fn stream(seed: u64, stream: u64) -> ChaCha8Rng {
-    let mut rng = ChaCha8Rng::seed_from_u64(seed);
-    rng.set_stream(stream);
-    rng
+impl Chain {
+    /// The chains of channels `first .. first + 4` of `spec`.
+    fn of(spec: &SensorSpec, first: usize) -> Self {
+        let ch = |i: usize| first + i;
+        let mask = |on: bool| if on { u64::MAX } else { 0 };
+        let len = core::array::from_fn(|i| spec.delay[ch(i)].unwrap_or(0) + 1);
+        Self {
+            bias: core::array::from_fn(|i| spec.bias[ch(i)].filter(|b| *b != 0.0).unwrap_or(-0.0)),
+            sigma: core::array::from_fn(|i| spec.noise[ch(i)].unwrap_or(0.0)),
+            noisy: core::array::from_fn(|i| mask(spec.noise[ch(i)].is_some_and(|s| s != 0.0))),
+            quantum: core::array::from_fn(|i| spec.quantum[ch(i)].unwrap_or(1.0)),
+            quantised: core::array::from_fn(|i| mask(spec.quantum[ch(i)].is_some())),
+            len,
+            delayed: len.iter().any(|l| *l > 1),
+        }
+    }
+
+    /// The delayed values `v` with normals `z` through the rest of the chain.
+    #[inline(always)]
+    fn apply(&self, mut v: [f64; 4], z: [f64; 4]) -> [f64; 4] {
+        // a loop, not `array::from_fn`: LLVM keeps that out of line, and the engine's
+        // substep then stores the four values to read them back as vectors
+        for (i, v) in v.iter_mut().enumerate() {
+            let x = (*v + self.bias[i]) + select(self.noisy[i], self.sigma[i] * z[i], -0.0);
+            let q = self.quantum[i];
+            *v = select(self.quantised[i], q * round_half_away(x / q), x);
+        }
+        v
+    }
+}
+
+/// x rounded to an integer, halves away from zero: `f64::round` bit for bit (tested),
+/// without its libm call (x86-64's baseline has no rounding instruction) and without
+/// branches, so that the four channels of a sample round as one vector.
+#[inline(always)]
+pub(crate) fn round_half_away(x: f64) -> f64 {
+    const BIG: f64 = 4_503_599_627_370_496.0; // 2^52: from here on every float is whole
+    let a = x.abs();
+    let r = (a + BIG) - BIG; // to nearest, ties to even (exact below 2^52)
+    let r = if r - a == -0.5 { r + 1.0 } else { r }; // ties away from zero instead
+                                                     // −0.3 rounds to −0.0, as `round` does; beyond 2^52 (and ±∞) x itself, NaN quieted
+    if a < BIG {
+        r.copysign(x)
+    } else {
+        x + 0.0
+    }
 }
 
 impl Sensors {
@@ -228,8 +284,8 @@ impl Sensors {
         }
         Ok(Self {
             spec: *spec,
-            slow_rng: stream(noise_seed, SLOW_STREAM),
-            fast_rng: stream(noise_seed, FAST_STREAM),
+            normals: Self::streams(noise_seed),
+            chain: [Chain::of(spec, 0), Chain::of(spec, N_SLOW)],
             line: vec![0.0; len],
             start,
             pos: [0; 8],
@@ -244,12 +300,18 @@ impl Sensors {
 
     /// Starts over, as [`Sensors::new`] with the same spec and `noise_seed` (no allocation).
     pub fn reset(&mut self, noise_seed: u64) {
-        self.slow_rng = stream(noise_seed, SLOW_STREAM);
-        self.fast_rng = stream(noise_seed, FAST_STREAM);
+        self.normals = Self::streams(noise_seed);
         self.n = [0; 2];
         if let Some(f) = self.faults.as_mut() {
             f.reset();
         }
+    }
+
+    fn streams(noise_seed: u64) -> [Normals; 2] {
+        [
+            Normals::new(noise_seed, SLOW_STREAM),
+            Normals::new(noise_seed, FAST_STREAM),
+        ]
     }
 
     /// The configuration.
@@ -275,47 +337,45 @@ impl Sensors {
         self.sample(1, true_z)
     }
 
+    #[inline(always)]
     fn sample(&mut self, group: usize, x: [f64; 4]) -> [f64; 4] {
         let n = self.n[group];
         self.n[group] += 1;
         if self.neutral[group] {
             return x;
         }
-        let mut y = [0.0; 4];
-        for (i, &xi) in x.iter().enumerate() {
-            let c = N_SLOW * group + i;
-            // delay line of d + 1 values; the first sample fills it, so that samples
-            // n < d read sample 0, and slot (n + 1) mod (d + 1) holds sample n − d
-            let len = self.spec.delay[c].unwrap_or(0) + 1;
-            let line = &mut self.line[self.start[c]..self.start[c] + len];
-            let next = |p: usize| if p + 1 == len { 0 } else { p + 1 };
-            if n == 0 {
-                line.fill(xi);
-                self.pos[c] = 0;
-            } else {
-                self.pos[c] = next(self.pos[c]);
-                line[self.pos[c]] = xi;
+        let z = self.normals[group].next4();
+        let chain = &self.chain[group];
+        let mut v = x;
+        if chain.delayed {
+            for (i, vi) in v.iter_mut().enumerate() {
+                let c = N_SLOW * group + i;
+                let len = chain.len[i];
+                if len > 1 {
+                    let line = &mut self.line[self.start[c]..self.start[c] + len];
+                    *vi = delayed(line, &mut self.pos[c], *vi, n);
+                }
             }
-            let mut v = line[next(self.pos[c])];
-            let rng = if group == 0 {
-                &mut self.slow_rng
-            } else {
-                &mut self.fast_rng
-            };
-            if let Some(b) = self.spec.bias[c].filter(|b| *b != 0.0) {
-                v += b;
-            }
-            match self.spec.noise[c].filter(|s| *s != 0.0) {
-                Some(s) => v += s * std_normal(rng),
-                None => skip_normal(rng),
-            }
-            if let Some(q) = self.spec.quantum[c] {
-                v = q * (v / q).round();
-            }
-            y[i] = v;
         }
-        y
+        chain.apply(v, z)
     }
+}
+
+/// A channel's value d = `line.len()` − 1 samples ago, after storing sample n's `x` at
+/// the slot after `pos`. The line holds d + 1 values; the first sample fills it, so that
+/// samples n < d read sample 0, and slot (n + 1) mod (d + 1) holds sample n − d.
+#[inline(always)]
+fn delayed(line: &mut [f64], pos: &mut usize, x: f64, n: u64) -> f64 {
+    let len = line.len();
+    let next = |p: usize| if p + 1 == len { 0 } else { p + 1 };
+    if n == 0 {
+        line.fill(x);
+        *pos = 0;
+    } else {
+        *pos = next(*pos);
+        line[*pos] = x;
+    }
+    line[next(*pos)]
 }
 
 impl SensorSpec {
@@ -358,5 +418,48 @@ impl SensorSpec {
         };
         par.validate()?;
         Ok(par)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::round_half_away;
+
+    #[test]
+    fn round_half_away_is_std_round_bit_for_bit() {
+        let mut x = 0x9e37_79b9_7f4a_7c15u64;
+        let mut draws = Vec::new();
+        for _ in 0..200_000 {
+            // xorshift bits as floats of every magnitude, and halves near integers
+            x ^= x << 13;
+            x ^= x >> 7;
+            x ^= x << 17;
+            let f = f64::from_bits(x);
+            draws.push(f);
+            draws.push((x % 20_001) as f64 / 2.0 - 5_000.0);
+        }
+        let edges = [
+            0.0,
+            -0.0,
+            0.5,
+            -0.5,
+            0.49999999999999994,
+            -0.49999999999999994,
+            1.5,
+            2.5,
+            -2.5,
+            4_503_599_627_370_495.5,
+            4_503_599_627_370_496.0,
+            -4_503_599_627_370_497.0,
+            f64::MAX,
+            f64::MIN_POSITIVE,
+            -5e-324,
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+        ];
+        for v in edges.into_iter().chain(draws) {
+            assert_eq!(round_half_away(v).to_bits(), v.round().to_bits(), "{v:e}");
+        }
+        assert!(round_half_away(f64::NAN).is_nan());
     }
 }
