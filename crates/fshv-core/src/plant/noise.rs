@@ -41,12 +41,29 @@ pub(crate) struct Normals {
     buf: [f64; BUFFER],
     /// Next unread normal in `buf` (BUFFER: empty).
     pos: usize,
+    /// The lanes whose normals someone reads (the others' are drawn, not transformed).
+    lanes: Lanes,
     avx2: bool,
 }
 
+/// Which lanes of a block are transformed: normal 8k + l and 8k + 4 + l of block k come
+/// from lane l alone, and sample n of a group reads normals 4n … 4n + 3 in channel order,
+/// so channel c's normals are always lane c's. A channel without noise leaves its lane's
+/// words drawn (the stream advances as it would) and untransformed.
+#[derive(Debug, Clone, Copy)]
+struct Lanes {
+    /// Number of used lanes.
+    n: usize,
+    /// Pair j (of 8n): its slot 8k + l (block k, lane l), used lanes only, in order. The
+    /// slot indexes the buffer's words and normals alike: words 8k + l and 8k + 4 + l
+    /// (steps 2k and 2k + 1 of lane l) give normals 8k + l and 8k + 4 + l.
+    slot: [u8; BUFFER / 2],
+}
+
 impl Normals {
-    /// Stream `stream` of `key` (the noise seed), at its start.
-    pub(crate) fn new(key: u64, stream: u32) -> Self {
+    /// Stream `stream` of `key` (the noise seed), at its start; only the normals of the
+    /// lanes (channels) `used` are computed, the others' are left at 0.
+    pub(crate) fn new(key: u64, stream: u32, used: [bool; LANES]) -> Self {
         let mut rng = Xoshiro256PlusPlus::seed_from_u64(key);
         for _ in 0..stream {
             rng.long_jump();
@@ -61,10 +78,20 @@ impl Normals {
             u64::from_le_bytes(lanes[l][8 * w..8 * w + 8].try_into().expect("8 bytes"))
         };
         let s = core::array::from_fn(|w| core::array::from_fn(|l| word(l, w)));
+        let mut lanes = Lanes {
+            n: used.iter().filter(|u| **u).count(),
+            slot: [0; BUFFER / 2],
+        };
+        let slots = (0..BUFFER / BLOCK)
+            .flat_map(|k| (0..LANES).filter(|l| used[*l]).map(move |l| BLOCK * k + l));
+        for (j, slot) in slots.enumerate() {
+            lanes.slot[j] = slot as u8;
+        }
         Self {
             s,
             buf: [0.0; BUFFER],
             pos: BUFFER,
+            lanes,
             avx2: crate::real::has_avx2(),
         }
     }
@@ -87,12 +114,13 @@ impl Normals {
             // SAFETY: `avx2` is true only if the running CPU reports AVX2 (`has_avx2`).
             #[allow(unsafe_code)]
             unsafe {
-                refill_avx2(&mut self.s, &mut self.buf)
+                refill_avx2(&mut self.s, &mut self.buf, &self.lanes)
             };
             self.pos = 0;
             return;
         }
-        refill_portable(&mut self.s, &mut self.buf);
+        let words = core::array::from_fn(|_| step(&mut self.s));
+        transform(&words, &mut self.buf, &self.lanes);
         self.pos = 0;
     }
 
@@ -104,12 +132,16 @@ impl Normals {
     }
 }
 
-/// [`refill_portable`] on AVX2: the same operations, the lanes' steps written with
-/// AVX2's 64-bit shifts (LLVM would rotate each lane in a scalar register).
+/// Steps a buffer takes: two a block.
+const STEPS: usize = 2 * BUFFER / BLOCK;
+
+/// The refill's steps on AVX2, then [`transform`]: the same operations, the lanes'
+/// steps written with AVX2's 64-bit shifts (LLVM would rotate each lane in a scalar
+/// register).
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
 #[allow(unsafe_code)]
-fn refill_avx2(s: &mut [[u64; LANES]; 4], buf: &mut [f64; BUFFER]) {
+fn refill_avx2(s: &mut [[u64; LANES]; 4], buf: &mut [f64; BUFFER], lanes: &Lanes) {
     use core::arch::x86_64::{
         __m256i, _mm256_add_epi64, _mm256_slli_epi64, _mm256_srli_epi64, _mm256_xor_si256,
     };
@@ -117,7 +149,7 @@ fn refill_avx2(s: &mut [[u64; LANES]; 4], buf: &mut [f64; BUFFER]) {
     let v = |w: [u64; LANES]| unsafe { core::mem::transmute::<[u64; LANES], __m256i>(w) };
     let w = |x: __m256i| unsafe { core::mem::transmute::<__m256i, [u64; LANES]>(x) };
     let [mut s0, mut s1, mut s2, mut s3] = s.map(v);
-    let mut step = || {
+    let words: [[u64; LANES]; STEPS] = core::array::from_fn(|_| {
         let sum = _mm256_add_epi64(s0, s3);
         let rot = _mm256_xor_si256(_mm256_slli_epi64::<23>(sum), _mm256_srli_epi64::<41>(sum));
         let out = _mm256_add_epi64(rot, s0);
@@ -129,23 +161,34 @@ fn refill_avx2(s: &mut [[u64; LANES]; 4], buf: &mut [f64; BUFFER]) {
         s2 = _mm256_xor_si256(s2, t);
         s3 = _mm256_xor_si256(_mm256_slli_epi64::<45>(s3), _mm256_srli_epi64::<19>(s3));
         w(out)
-    };
-    for block in buf.chunks_exact_mut(BLOCK) {
-        let a = step();
-        let b = step();
-        let (c, d) = block.split_at_mut(LANES);
-        box_muller(&a, &b, c.try_into().unwrap(), d.try_into().unwrap());
-    }
+    });
     *s = [s0, s1, s2, s3].map(w);
+    transform(&words, buf, lanes);
 }
 
+/// Box–Muller on the buffer's words (block k: words 2k and 2k + 1), the used lanes only;
+/// four pairs a call, gathered from whichever blocks and lanes they are in.
 #[inline(always)]
-fn refill_portable(s: &mut [[u64; LANES]; 4], buf: &mut [f64; BUFFER]) {
-    for block in buf.chunks_exact_mut(BLOCK) {
-        let a = step(s);
-        let b = step(s);
-        let (c, d) = block.split_at_mut(LANES);
-        box_muller(&a, &b, c.try_into().unwrap(), d.try_into().unwrap());
+fn transform(words: &[[u64; LANES]; STEPS], buf: &mut [f64; BUFFER], lanes: &Lanes) {
+    if lanes.n == LANES {
+        for (block, ab) in buf.chunks_exact_mut(BLOCK).zip(words.chunks_exact(2)) {
+            let (c, d) = block.split_at_mut(LANES);
+            box_muller(&ab[0], &ab[1], c.try_into().unwrap(), d.try_into().unwrap());
+        }
+        return;
+    }
+    let flat: &[u64; BUFFER] = words.as_flattened().try_into().expect("BUFFER words");
+    let pairs = &lanes.slot[..BUFFER / BLOCK * lanes.n]; // 8n: a multiple of 4
+    for four in pairs.chunks_exact(LANES) {
+        let at = |i: usize| four[i] as usize;
+        let a = core::array::from_fn(|i| flat[at(i)]);
+        let b = core::array::from_fn(|i| flat[at(i) + LANES]);
+        let (mut cos, mut sin) = ([0.0; LANES], [0.0; LANES]);
+        box_muller(&a, &b, &mut cos, &mut sin);
+        for i in 0..LANES {
+            buf[at(i)] = cos[i];
+            buf[at(i) + LANES] = sin[i];
+        }
     }
 }
 
@@ -281,7 +324,7 @@ mod tests {
             for _ in 0..stream {
                 reference.long_jump();
             }
-            let mut n = Normals::new(key, stream);
+            let mut n = Normals::new(key, stream, [true; LANES]);
             let mut lanes: Vec<_> = (0..LANES)
                 .map(|_| {
                     let lane = reference.clone();
@@ -337,10 +380,35 @@ mod tests {
 
     #[test]
     fn the_avx2_path_gives_the_portable_bits() {
-        let (mut simd, mut plain) = (Normals::new(3, 0), Normals::new(3, 0).without_avx2());
-        for _ in 0..10 * BUFFER {
-            let (a, b) = (simd.next4(), plain.next4());
-            assert_eq!(a.map(f64::to_bits), b.map(f64::to_bits));
+        for used in [
+            [true; LANES],
+            [false, false, true, true],
+            [true, false, true, true],
+        ] {
+            let mut simd = Normals::new(3, 0, used);
+            let mut plain = Normals::new(3, 0, used).without_avx2();
+            for _ in 0..10 * BUFFER {
+                let (a, b) = (simd.next4(), plain.next4());
+                assert_eq!(a.map(f64::to_bits), b.map(f64::to_bits));
+            }
+        }
+    }
+
+    #[test]
+    fn unused_lanes_leave_the_used_ones_bit_for_bit() {
+        for used in [
+            [false, false, true, true],
+            [true, false, false, false],
+            [false; LANES],
+        ] {
+            let (mut all, mut some) = (Normals::new(8, 1, [true; LANES]), Normals::new(8, 1, used));
+            for _ in 0..10 * BUFFER {
+                let (a, b) = (all.next4(), some.next4());
+                for l in 0..LANES {
+                    let want = if used[l] { a[l] } else { 0.0 };
+                    assert_eq!(b[l].to_bits(), want.to_bits(), "lanes {used:?}");
+                }
+            }
         }
     }
 }

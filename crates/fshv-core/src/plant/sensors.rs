@@ -215,6 +215,9 @@ struct Chain {
     len: [usize; 4],
     /// Some channel of the group has a delay.
     delayed: bool,
+    /// Per pair of channels (0–1, 2–3: one SSE2 register each), whether some channel of
+    /// the pair has a bias, noise, a quantum: a pair skips what none of its two has.
+    pair: [[bool; 3]; 2],
 }
 
 /// a where `mask` is all ones, b where it is zero.
@@ -237,18 +240,40 @@ impl Chain {
             quantised: core::array::from_fn(|i| mask(spec.quantum[ch(i)].is_some())),
             len,
             delayed: len.iter().any(|l| *l > 1),
+            pair: core::array::from_fn(|p| {
+                let any = |f: &dyn Fn(usize) -> bool| f(ch(2 * p)) || f(ch(2 * p + 1));
+                [
+                    any(&|c| spec.bias[c].is_some_and(|b| b != 0.0)),
+                    any(&|c| spec.noise[c].is_some_and(|s| s != 0.0)),
+                    any(&|c| spec.quantum[c].is_some()),
+                ]
+            }),
         }
     }
 
     /// The delayed values `v` with normals `z` through the rest of the chain.
     #[inline(always)]
     fn apply(&self, mut v: [f64; 4], z: [f64; 4]) -> [f64; 4] {
-        // a loop, not `array::from_fn`: LLVM keeps that out of line, and the engine's
+        // loops, not `array::from_fn`: LLVM keeps that out of line, and the engine's
         // substep then stores the four values to read them back as vectors
-        for (i, v) in v.iter_mut().enumerate() {
-            let x = (*v + self.bias[i]) + select(self.noisy[i], self.sigma[i] * z[i], -0.0);
-            let q = self.quantum[i];
-            *v = select(self.quantised[i], q * round_half_away(x / q), x);
+        for (p, [bias, noisy, quantised]) in self.pair.into_iter().enumerate() {
+            let pair = 2 * p..2 * p + 2;
+            if bias {
+                for i in pair.clone() {
+                    v[i] += self.bias[i];
+                }
+            }
+            if noisy {
+                for i in pair.clone() {
+                    v[i] += select(self.noisy[i], self.sigma[i] * z[i], -0.0);
+                }
+            }
+            if quantised {
+                for i in pair {
+                    let q = self.quantum[i];
+                    v[i] = select(self.quantised[i], q * round_half_away(v[i] / q), v[i]);
+                }
+            }
         }
         v
     }
@@ -284,7 +309,7 @@ impl Sensors {
         }
         Ok(Self {
             spec: *spec,
-            normals: Self::streams(noise_seed),
+            normals: Self::streams(spec, noise_seed),
             chain: [Chain::of(spec, 0), Chain::of(spec, N_SLOW)],
             line: vec![0.0; len],
             start,
@@ -300,17 +325,21 @@ impl Sensors {
 
     /// Starts over, as [`Sensors::new`] with the same spec and `noise_seed` (no allocation).
     pub fn reset(&mut self, noise_seed: u64) {
-        self.normals = Self::streams(noise_seed);
+        self.normals = Self::streams(&self.spec, noise_seed);
         self.n = [0; 2];
         if let Some(f) = self.faults.as_mut() {
             f.reset();
         }
     }
 
-    fn streams(noise_seed: u64) -> [Normals; 2] {
+    /// The two streams of `noise_seed`, each computing its noisy channels' normals only.
+    fn streams(spec: &SensorSpec, noise_seed: u64) -> [Normals; 2] {
+        let noisy = |first: usize| {
+            core::array::from_fn(|i| spec.noise[first + i].is_some_and(|s| s != 0.0))
+        };
         [
-            Normals::new(noise_seed, SLOW_STREAM),
-            Normals::new(noise_seed, FAST_STREAM),
+            Normals::new(noise_seed, SLOW_STREAM, noisy(0)),
+            Normals::new(noise_seed, FAST_STREAM, noisy(N_SLOW)),
         ]
     }
 

@@ -135,7 +135,7 @@ impl Simulator {
 }
 
 /// What the fast sensors read of the true (δ, δ̇) at a substep (MODEL.md §13).
-#[inline]
+#[inline(always)] // called every substep: out of line, its four values went through memory
 pub(crate) fn measure_fast(
     sensors: &mut Sensors,
     z1: Vector2<f64>,
