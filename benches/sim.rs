@@ -26,10 +26,13 @@
 //! - `run_60s/sensors_typical` and `run_60s/sensors_typical+estimator`: the 60 s run
 //!   with the typical sensors, without and with the typical estimator (issue 21: the
 //!   estimator may add at most 15 %); the ratio is printed, best of 20 interleaved.
-//! - `sensors/84_normals`: the sensor model's cost per slow tick alone, the typical
-//!   sensors' `slow` once and `fast` 20 times on fixed inputs: 84 standard normals
-//!   (drawn or, for a channel without noise, drawn and discarded; issue 23: at most 300
-//!   ns in all).
+//! - `sensors/84_normals`: the 84 standard normals of a slow tick (issue 23: at most 300
+//!   ns in all), through the sensor model with σ = 1 on all eight channels and nothing
+//!   else, so that every normal is drawn, transformed and used: `slow` once and `fast`
+//!   20 times on fixed inputs;
+//! - `sensors/typical_tick`: the sensor model's whole cost per slow tick with the typical
+//!   sensors (the slow delay lines, the encoders' quantisation, the noise; the two
+//!   channels without noise draw their words and skip the transform).
 use criterion::{criterion_group, criterion_main, Criterion};
 use fshv_core::batch::{run_range, BatchSpec, SeaDistribution, Uncertainty};
 use fshv_core::control::TurnLimits;
@@ -96,20 +99,29 @@ fn benches(c: &mut Criterion) {
     }
 
     // The sensor model's tick: 4 slow + 20 × 4 fast normals.
-    let mut sensors = Sensors::new(&SensorSpec::TYPICAL, 1, 0.01).unwrap();
-    let (y, z) = ([0.01, 0.5, -0.02, 0.003], [0.02, -0.01, 0.1, -0.05]);
-    c.bench_function("sensors/84_normals", |b| {
-        b.iter(|| {
-            let mut acc = sensors.slow(black_box(y));
-            for _ in 0..20 {
-                let m = sensors.fast(black_box(z));
-                for (a, v) in acc.iter_mut().zip(m) {
-                    *a += v;
+    let unit = SensorSpec {
+        noise: [Some(1.0); 8],
+        ..SensorSpec::NONE
+    };
+    for (name, spec) in [
+        ("sensors/84_normals", unit),
+        ("sensors/typical_tick", SensorSpec::TYPICAL),
+    ] {
+        let mut sensors = Sensors::new(&spec, 1, 0.01).unwrap();
+        let (y, z) = ([0.01, 0.5, -0.02, 0.003], [0.02, -0.01, 0.1, -0.05]);
+        c.bench_function(name, |b| {
+            b.iter(|| {
+                let mut acc = sensors.slow(black_box(y));
+                for _ in 0..20 {
+                    let m = sensors.fast(black_box(z));
+                    for (a, v) in acc.iter_mut().zip(m) {
+                        *a += v;
+                    }
                 }
-            }
-            black_box(acc)
-        })
-    });
+                black_box(acc)
+            })
+        });
+    }
 
     // One tick, and the same tick in calm water (what the rest of the scheme costs).
     let o = options(60.0);

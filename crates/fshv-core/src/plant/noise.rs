@@ -30,7 +30,8 @@ use rand_xoshiro::Xoshiro256PlusPlus;
 const LANES: usize = 4;
 /// Normals of one block (two steps of the four lanes).
 const BLOCK: usize = 2 * LANES;
-/// Normals buffered: refilled 8 blocks at a time (the fast channels take 80 a tick).
+/// Normals buffered: refilled 8 blocks at a time (the fast channels take 80 a tick); a
+/// power of 2.
 pub(crate) const BUFFER: usize = 8 * BLOCK;
 
 /// A stream of standard normals, drawn a buffer at a time (never allocates).
@@ -180,14 +181,17 @@ fn transform(words: &[[u64; LANES]; STEPS], buf: &mut [f64; BUFFER], lanes: &Lan
     let flat: &[u64; BUFFER] = words.as_flattened().try_into().expect("BUFFER words");
     let pairs = &lanes.slot[..BUFFER / BLOCK * lanes.n]; // 8n: a multiple of 4
     for four in pairs.chunks_exact(LANES) {
-        let at = |i: usize| four[i] as usize;
+        // slots are below BUFFER (a power of 2) and have bit LANES clear: masked, the
+        // indices need no bounds checks
+        let at = |i: usize| four[i] as usize & (BUFFER - 1);
+        let at_sin = |i: usize| (four[i] as usize | LANES) & (BUFFER - 1);
         let a = core::array::from_fn(|i| flat[at(i)]);
-        let b = core::array::from_fn(|i| flat[at(i) + LANES]);
+        let b = core::array::from_fn(|i| flat[at_sin(i)]);
         let (mut cos, mut sin) = ([0.0; LANES], [0.0; LANES]);
         box_muller(&a, &b, &mut cos, &mut sin);
         for i in 0..LANES {
             buf[at(i)] = cos[i];
-            buf[at(i) + LANES] = sin[i];
+            buf[at_sin(i)] = sin[i];
         }
     }
 }
