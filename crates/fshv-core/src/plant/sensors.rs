@@ -361,7 +361,7 @@ impl Sensors {
     }
 
     /// Measures the servo states at a substep: `true_z` = [δ_R, δ_A, δ̇_R, δ̇_A] → measured.
-    #[inline]
+    #[inline(always)] // every substep
     pub fn fast(&mut self, true_z: [f64; 4]) -> [f64; 4] {
         self.sample(1, true_z)
     }

@@ -415,10 +415,32 @@ fn substeps_measured<T: Real>(
     sensors: Option<&mut Sensors>,
 ) -> core::result::Result<(FastOutput<f64>, Vector2<f64>), Stop> {
     match sensors {
-        Some(sensors) => substeps(plant, fast, hold, tl, io, |z1, z2| {
-            measure_fast(sensors, z1, z2)
-        }),
-        None => substeps(plant, fast, hold, tl, io, |z1, z2| (z1, z2)),
+        Some(sensors) => substeps(plant, fast, hold, tl, io, sensors),
+        None => substeps(plant, fast, hold, tl, io, &mut Exact),
+    }
+}
+
+/// What the fast controller reads of the true (δ, δ̇) at a substep: a trait, not a
+/// closure, so that the sensors' sample is inlined into the substep (called through a
+/// closure it stayed out of line, and the substep's live values spilled around it).
+trait MeasureFast {
+    fn measure(&mut self, z1: Vector2<f64>, z2: Vector2<f64>) -> Flaps;
+}
+
+/// No sensor model: the states exactly.
+struct Exact;
+
+impl MeasureFast for Exact {
+    #[inline(always)]
+    fn measure(&mut self, z1: Vector2<f64>, z2: Vector2<f64>) -> Flaps {
+        (z1, z2)
+    }
+}
+
+impl MeasureFast for Sensors {
+    #[inline(always)]
+    fn measure(&mut self, z1: Vector2<f64>, z2: Vector2<f64>) -> Flaps {
+        measure_fast(self, z1, z2)
     }
 }
 
@@ -433,7 +455,7 @@ fn substeps<T: Real>(
     hold: &CommandHold<T>,
     (t, last): (f64, bool),
     (fast_log, u_c_stats, ahead): (Option<&mut FastLog>, &mut UcStats, &mut Option<Ahead>),
-    measure: impl FnMut(Vector2<f64>, Vector2<f64>) -> (Vector2<f64>, Vector2<f64>),
+    measure: &mut impl MeasureFast,
 ) -> core::result::Result<(FastOutput<f64>, Vector2<f64>), Stop> {
     let run = (t, last, u_c_stats, ahead);
     // a loop without the fast log of its own: with the log's pushes (calls) in it, LLVM
@@ -461,11 +483,11 @@ fn substep_loop<T: Real>(
     fast: &mut impl StepFast<T>,
     hold: &CommandHold<T>,
     (t, last, u_c_stats, ahead): (f64, bool, &mut UcStats, &mut Option<Ahead>),
-    mut measure: impl FnMut(Vector2<f64>, Vector2<f64>) -> Flaps,
+    measure: &mut impl MeasureFast,
     mut log: impl FnMut(f64, Flaps, Flaps, &Vector2<f64>),
 ) -> core::result::Result<(FastOutput<f64>, Vector2<f64>), Stop> {
     // a function, not a closure: called from two places, a closure is kept out of line
-    let mut io = (&mut measure, &mut log, &mut *u_c_stats);
+    let mut io = (measure, &mut log, &mut *u_c_stats);
     let (first, delta_hat) = fast_sample(plant, fast, hold.at(0), t, &mut io)?;
     if last {
         return Ok((first, delta_hat));
@@ -511,13 +533,13 @@ fn fast_sample<T: Real>(
     delta_cmd: Vector2<T>,
     t: f64,
     (measure, log, u_c_stats): &mut (
-        impl FnMut(Vector2<f64>, Vector2<f64>) -> Flaps,
+        &mut impl MeasureFast,
         impl FnMut(f64, Flaps, Flaps, &Vector2<f64>),
         &mut UcStats,
     ),
 ) -> core::result::Result<(FastOutput<f64>, Vector2<f64>), Stop> {
     let (z1, z2) = plant.flaps();
-    let (m1, m2) = measure(z1, z2);
+    let (m1, m2) = measure.measure(z1, z2);
     let out = fast
         .step_fast(&delta_cmd, &cast2(&m1), &cast2(&m2))
         .map_err(|e| Stop {
