@@ -113,6 +113,32 @@ def realistic_runs():
     )
 
 
+def spread_limits_runs():
+    """(controller, trajectory) of the realistic plant less its sensors and estimator:
+    flap limits (§12) with the controllers' ``delta_max`` at the stops and ``u_max`` = 1,
+    the turn limits (§16), in a cos²-spread sea (§14), a 150° turn in Hs 3 m with the fast
+    log. The typical limits are all but never reached there; these (6°/4°, 12°/s) hold
+    the aileron at its stop 9–16 % and either flap at the rate limit ~0.5 % of the
+    substeps (the rudder's command never passes its stop), so the projection counts."""
+    limits = fshv.FlapLimits(
+        delta_max=(math.radians(6.0), math.radians(4.0)),
+        rate_max=(math.radians(12.0), math.radians(12.0)),
+    )
+    sea = fshv.Sea(hs=3.0, direction_deg=30.0, n_components=50, seed=1, spreading="cos2")
+    for controller in ("rise_dob", "state_feedback"):
+        sim = fshv.Simulator(
+            controller=controller,
+            plant_limits=limits,
+            delta_max=limits.delta_max,
+            u_max=1.0,
+            **fshv.model.presets.TYPICAL_TURN_LIMITS,
+        )
+        yield (
+            controller,
+            sim.run(150.0, 30.0, sea=sea, servo_disturbance=(10.0, -5.0), fast_log=True),
+        )
+
+
 def batches():
     """(controller, result) of the two 24-run Monte Carlo batches."""
     for controller in ("rise_dob", "state_feedback"):
@@ -139,6 +165,8 @@ def compute() -> dict:
         cases[f"waves_{controller}"] = _trajectory(tr)
     for name, tr in realistic_runs():
         cases[name] = _trajectory(tr)
+    for controller, tr in spread_limits_runs():
+        cases[f"spread_limits_{controller}"] = _trajectory(tr)
     for controller, res in batches():
         batch = {"param." + k: _digest(v) for k, v in sorted(res.params.items())}
         batch.update({"metric." + k: _digest(v) for k, v in sorted(res.metrics.items())})
