@@ -25,6 +25,13 @@
 //! prints the best and the median of each, their ratio, and each run's rms heading
 //! error (to check that a run from Python is the same run): `benches/bench_python.py`
 //! reads those lines for its Python / Rust ratio.
+//!
+//!
+//! `cos2` runs the first mode's configuration in the realistic run's cos² sea (what
+//! spreading costs the wave sums), and `plant` the realistic run less its sensors and
+//! estimator (flap limits, the controllers' limits at the stops, turn limits, cos² sea:
+//! what the realistic plant costs beside its measurements); `cos2-time` and `plant-time`
+//! time them against the ideal run as `realistic-time` does.
 use fshv_core::control::TurnLimits;
 use fshv_core::plant::{flap_limits::FlapLimits, sensors::SensorSpec};
 use fshv_core::sea::spreading::Spreading;
@@ -54,16 +61,12 @@ fn main() {
         time_against_floor(&sim, &sea, &o, runs.max(1));
         return;
     }
-    if mode == "realistic-time" {
-        let (real, short) = realistic();
-        time_realistic(&sim, &sea, &real, &short, &o, runs.max(1));
+    if let Some(name) = mode.strip_suffix("-time") {
+        let (other, other_sea) = configuration(name, &sim, &sea);
+        time_against_ideal(&sim, &sea, (name, &other, &other_sea), &o, runs.max(1));
         return;
     }
-    let (sim, sea) = if mode == "realistic" {
-        realistic()
-    } else {
-        (sim, sea)
-    };
+    let (sim, sea) = configuration(&mode, &sim, &sea);
     let mut yaw_rms = 0.0;
     for _ in 0..runs {
         let log = sim.run(&o, &sea).expect("a valid run");
@@ -131,6 +134,24 @@ fn realistic() -> (Simulator, Components) {
     )
 }
 
+/// The simulator and sea of a mode (`realistic`, `cos2`, `plant`; else the ideal run's).
+fn configuration(mode: &str, ideal: &Simulator, sea: &Components) -> (Simulator, Components) {
+    match mode {
+        "realistic" => realistic(),
+        "cos2" => (ideal.clone(), realistic().1),
+        "plant" => {
+            let (real, short) = realistic();
+            let cfg = SimConfig {
+                sensors: SensorSpec::NONE,
+                estimator: None,
+                ..*real.config()
+            };
+            (Simulator::new(cfg).expect("the realistic plant"), short)
+        }
+        _ => (ideal.clone(), sea.clone()),
+    }
+}
+
 /// This thread's CPU time, s (`clock_gettime(CLOCK_THREAD_CPUTIME_ID)`, what Python's
 /// `time.process_time` reads for the process), or None off 64-bit Linux.
 fn thread_cpu() -> Option<f64> {
@@ -158,12 +179,11 @@ fn thread_cpu() -> Option<f64> {
     None
 }
 
-/// `runs` ideal and realistic runs in turns; prints best and median of each, ms.
-fn time_realistic(
+/// `runs` ideal runs and as many of `name`'s in turns; prints best and median of each, ms.
+fn time_against_ideal(
     ideal: &Simulator,
     sea: &Components,
-    real: &Simulator,
-    short: &Components,
+    (name, real, short): (&str, &Simulator, &Components),
     o: &RunOptions,
     runs: usize,
 ) {
@@ -196,10 +216,10 @@ fn time_realistic(
     };
     let ((ib, im), (rb, rm)) = (stats(&mut t_ideal), stats(&mut t_real));
     println!(
-        "{runs} ideal / realistic runs ({}): best {ib:.3} / {rb:.3} ms = {:.3}x, median {im:.3} / {rm:.3} ms = {:.3}x",
+        "{runs} ideal / {name} runs ({}): best {ib:.3} / {rb:.3} ms = {:.3}x, median {im:.3} / {rm:.3} ms = {:.3}x",
         if cpu { "thread CPU time" } else { "wall clock" },
         rb / ib,
         rm / im
     );
-    println!("rms heading error: ideal {rms_ideal:?} deg, realistic {rms_real:?} deg");
+    println!("rms heading error: ideal {rms_ideal:?} deg, {name} {rms_real:?} deg");
 }
