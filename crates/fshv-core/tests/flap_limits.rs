@@ -1,6 +1,7 @@
 //! MODEL.md §12's plant flap limits: the inelastic stop, the rate clamp, the counts, the
 //! identity without limits and non-finite states kept non-finite (`fshv_core::plant::flap_limits`).
 use fshv_core::plant::flap_limits::{FlapLimits, LimitCounters, LimitMetrics, Projection};
+use fshv_core::real::sgn;
 use fshv_core::Error;
 use nalgebra::Vector2;
 
@@ -181,4 +182,117 @@ fn works_in_f32() {
     let mut k = LimitCounters::new();
     k.record(&p, &r);
     assert_eq!(k.metrics().stop_fraction_a, 1.0);
+}
+
+/// MODEL.md §12's projection as written (the code before its branch-light form): the
+/// oracle of `FlapLimits::project`.
+fn project_as_written(
+    l: &FlapLimits<f64>,
+    delta: &mut [f64; 2],
+    rate: &mut [f64; 2],
+) -> Projection {
+    let mut out = Projection::default();
+    let clamp_sym = |x: f64, m: f64| {
+        if x > m {
+            m
+        } else if x < -m {
+            -m
+        } else {
+            x
+        }
+    };
+    for i in 0..2 {
+        let (d, r) = (delta[i], rate[i]);
+        let r = match l.rate_max {
+            Some(m) if r.is_finite() => {
+                out.rate_clamped[i] = r.abs() > m[i];
+                clamp_sym(r, m[i])
+            }
+            _ => r,
+        };
+        let (d, r) = match l.delta_max {
+            Some(m) if d.is_finite() && d.abs() >= m[i] => {
+                let side = sgn(d);
+                out.at_stop[i] = true;
+                (side * m[i], if sgn(r) == side { 0.0 } else { r })
+            }
+            _ => (d, r),
+        };
+        delta[i] = d;
+        rate[i] = r;
+    }
+    out
+}
+
+#[test]
+fn the_projection_is_bitwise_the_one_as_written_and_acts_only_where_it_may() {
+    let (m, q) = (0.4, 0.5);
+    let limits = [
+        lim(m, q),
+        FlapLimits::NONE,
+        FlapLimits::TYPICAL,
+        FlapLimits {
+            delta_max: None,
+            rate_max: Some([q, 2.0 * q]),
+        },
+        FlapLimits {
+            delta_max: Some([m, 0.5 * m]),
+            rate_max: None,
+        },
+        lim(f64::MIN_POSITIVE / 4.0, 5e-324),
+    ];
+    // the bounds, their neighbours, signed zeros, subnormals, infinities, NaN
+    let mut vals = vec![
+        0.0,
+        5e-324,
+        f64::MIN_POSITIVE / 4.0,
+        0.1,
+        1e300,
+        f64::INFINITY,
+        f64::NAN,
+    ];
+    for b in [
+        m,
+        0.5 * m,
+        q,
+        2.0 * q,
+        25f64.to_radians(),
+        30f64.to_radians(),
+    ] {
+        vals.extend([
+            b,
+            f64::from_bits(b.to_bits() - 1),
+            f64::from_bits(b.to_bits() + 1),
+        ]);
+    }
+    let vals: Vec<f64> = vals.iter().flat_map(|&v| [v, -v]).collect();
+    let mut n = 0;
+    for l in &limits {
+        let bounds = l.bounds();
+        for &d0 in &vals {
+            for &r0 in &vals {
+                // the two surfaces see the same pair the other way round too
+                let (d, r) = ([d0, r0], [r0, d0]);
+                let (mut de, mut re) = (d, r);
+                let expected = project_as_written(l, &mut de, &mut re);
+                let (mut dv, mut rv) = (Vector2::from(d), Vector2::from(r));
+                let may = bounds.may_act(&dv, &rv);
+                let got = l.project(&mut dv, &mut rv);
+                let bits = |a: [f64; 2], b: [f64; 2]| [a[0], a[1], b[0], b[1]].map(f64::to_bits);
+                let at = format!("{l:?} at δ = {d:?}, δ̇ = {r:?}");
+                assert_eq!(got, expected, "{at}");
+                assert_eq!(bits([dv[0], dv[1]], [rv[0], rv[1]]), bits(de, re), "{at}");
+                if !may {
+                    // nothing may act: the projection leaves every bit and counts nothing
+                    assert_eq!(
+                        (got, bits(de, re)),
+                        (Projection::default(), bits(d, r)),
+                        "{at}"
+                    );
+                }
+                n += 1;
+            }
+        }
+    }
+    assert!(n > 10_000);
 }

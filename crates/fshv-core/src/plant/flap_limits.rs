@@ -15,7 +15,7 @@
 //! non-finite. [`LimitCounters`] accumulates §12's per-run metrics from the projected
 //! state of every substep.
 use crate::error::{check, Result};
-use crate::real::{c, sgn, to_f64, Real};
+use crate::real::{c, to_f64, Real};
 use nalgebra::Vector2;
 
 /// Names of the limit metrics, in [`LimitMetrics::to_array`] order.
@@ -69,18 +69,6 @@ pub struct Projection {
     pub rate_clamped: [bool; 2],
 }
 
-/// clamp(x, −m, m) that keeps a NaN (`x > m` and `x < −m` are both false for NaN).
-#[inline(always)]
-fn clamp_sym<T: Real>(x: T, m: T) -> T {
-    if x > m {
-        m
-    } else if x < -m {
-        -m
-    } else {
-        x
-    }
-}
-
 impl<T: Real> FlapLimits<T> {
     /// Every given value finite and > 0; the error names the field bare, e.g.
     /// `delta_max[0] (rudder)`; the simulator scopes it as `plant_limits.delta_max[0]
@@ -110,37 +98,22 @@ impl<T: Real> FlapLimits<T> {
     /// Projects the servo state (δ in rad, δ̇ in rad/s, per surface) onto the limits,
     /// in place, exactly as MODEL.md §12 writes it; returns what acted. Call it after
     /// every servo substep, before the state is used (logged, sampled, or held for the
-    /// vessel's RK4 stages).
+    /// vessel's RK4 stages). A loop that projects every substep takes the
+    /// [`bounds`](Self::bounds) once and projects with those (the same projection).
     #[inline]
     pub fn project(&self, delta: &mut Vector2<T>, delta_rate: &mut Vector2<T>) -> Projection {
-        let mut out = Projection::default();
-        if self.is_none() {
-            return out;
+        self.bounds().project(delta, delta_rate)
+    }
+
+    /// The limits as the bounds the projection compares with, +∞ where none is set.
+    #[inline]
+    pub fn bounds(&self) -> LimitBounds<T> {
+        let inf = T::one() / T::zero();
+        let or_inf = |v: Option<[T; 2]>| Vector2::from(v.unwrap_or([inf; 2]));
+        LimitBounds {
+            stop: or_inf(self.delta_max),
+            rate: or_inf(self.rate_max),
         }
-        for i in 0..2 {
-            let (d, r) = (delta[i], delta_rate[i]);
-            // A non-finite value is left as it is, so divergence detection still sees it.
-            let r = match self.rate_max {
-                Some(m) if r.is_finite() => {
-                    out.rate_clamped[i] = r.abs() > m[i];
-                    clamp_sym(r, m[i])
-                }
-                _ => r,
-            };
-            let (d, r) = match self.delta_max {
-                Some(m) if d.is_finite() && d.abs() >= m[i] => {
-                    let side = sgn(d);
-                    out.at_stop[i] = true;
-                    // inelastic stop: the flap may leave the stop, not push into it
-                    let r = if sgn(r) == side { T::zero() } else { r };
-                    (side * m[i], r)
-                }
-                _ => (d, r),
-            };
-            delta[i] = d;
-            delta_rate[i] = r;
-        }
-        out
     }
 
     /// The same limits in another scalar type.
@@ -150,6 +123,69 @@ impl<T: Real> FlapLimits<T> {
             delta_max: self.delta_max.map(f),
             rate_max: self.rate_max.map(f),
         }
+    }
+}
+
+/// [`FlapLimits`] as the bounds of the projection, per surface: δ_max and δ̇_max, +∞ where
+/// the limit is not set. Without an `Option` to look into, the projection is a few
+/// compares and selects per surface, inlined into the servo substep's latency-bound path.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct LimitBounds<T = f64> {
+    stop: Vector2<T>,
+    rate: Vector2<T>,
+}
+
+impl<T: Real> LimitBounds<T> {
+    /// [`FlapLimits::project`]: MODEL.md §12's projection, bit for bit as written there.
+    /// In most substeps of most runs no limit acts: then four compares (and one branch,
+    /// well predicted) leave the state as it is, adding next to nothing to the servo
+    /// substep's latency-bound path; the projection proper runs only where a limit may
+    /// act ([`may_act`](Self::may_act)).
+    #[inline(always)]
+    pub fn project(&self, delta: &mut Vector2<T>, delta_rate: &mut Vector2<T>) -> Projection {
+        if self.may_act(delta, delta_rate) {
+            self.project_acting(delta, delta_rate)
+        } else {
+            Projection::default()
+        }
+    }
+
+    /// Whether a limit may act on the state: some |δ̇| > δ̇_max or |δ| ≥ δ_max. A NaN
+    /// compares false (left as it is, as the projection leaves it); ±∞ compares true (the
+    /// projection then leaves it as it is). False means the projection is the identity.
+    #[inline(always)]
+    pub fn may_act(&self, delta: &Vector2<T>, delta_rate: &Vector2<T>) -> bool {
+        // `|`, not `||`: the four compares side by side, one branch on their union
+        let mut any = false;
+        for i in 0..2 {
+            any |= (self.rate[i] < delta_rate[i].abs()) | (self.stop[i] <= delta[i].abs());
+        }
+        any
+    }
+
+    /// The projection where a limit may act. With m the bound, +∞ for none: the rate
+    /// clamp acts iff m < |δ̇| < ∞ (a NaN fails both compares, ±∞ the second: a
+    /// non-finite δ̇ is left as it is) and gives ±m = sign(δ̇) m; the stop acts iff
+    /// m ≤ |δ| < ∞ and gives sign(δ) m; there a rate of δ's sign (not ±0, not NaN) is
+    /// zeroed. The clamp keeps δ̇'s sign (and leaves ±0 and NaN as they are), so whether
+    /// the rate points into the stop is read off the unclamped δ̇.
+    #[inline(always)]
+    fn project_acting(&self, delta: &mut Vector2<T>, delta_rate: &mut Vector2<T>) -> Projection {
+        let (zero, inf) = (T::zero(), T::one() / T::zero());
+        let mut out = Projection::default();
+        for i in 0..2 {
+            let (d, r, md, mr) = (delta[i], delta_rate[i], self.stop[i], self.rate[i]);
+            let (ad, ar) = (d.abs(), r.abs());
+            let clamped = (mr < ar) & (ar < inf);
+            let at_stop = (md <= ad) & (ad < inf);
+            let into = (r > zero && d > zero) || (r < zero && d < zero);
+            let r = if clamped { mr.copysign(r) } else { r };
+            delta_rate[i] = if at_stop && into { zero } else { r };
+            delta[i] = if at_stop { md.copysign(d) } else { d };
+            out.rate_clamped[i] = clamped;
+            out.at_stop[i] = at_stop;
+        }
+        out
     }
 }
 
@@ -206,23 +242,33 @@ impl LimitCounters {
 
     /// Records one substep: what [`FlapLimits::project`] returned and the projected δ̇
     /// (rad/s). Call it once per substep, with or without limits.
-    #[inline]
+    #[inline(always)]
     pub fn record<T: Real>(&mut self, p: &Projection, delta_rate: &Vector2<T>) {
         self.substeps += 1;
+        self.record_projection(p);
+        self.record_unlimited(delta_rate);
+    }
+
+    /// Records what the projection did, alone: neither the substep (the caller counts
+    /// them, as for [`record_unlimited`](Self::record_unlimited)) nor the max |δ̇| (that
+    /// one records); nothing to record where [`LimitBounds::may_act`] is false.
+    #[inline(always)]
+    pub fn record_projection(&mut self, p: &Projection) {
         for i in 0..2 {
             self.at_stop[i] += u64::from(p.at_stop[i]);
             self.rate_clamped[i] += u64::from(p.rate_clamped[i]);
-            self.max_rate[i] = self.max_rate[i].max(to_f64(delta_rate[i]).abs());
         }
     }
 
-    /// Records the max |δ̇| of one substep without limits, where nothing else can change;
+    /// Records the max |δ̇| of one substep alone: without limits, or where no limit acted
+    /// (else with [`record_projection`](Self::record_projection)), nothing else can change;
     /// the caller, who knows how many substeps it took, sets [`substeps`](Self::substeps)
-    /// (the simulator's path without limits, at least cost).
+    /// (the simulator's path, at least cost).
     #[inline(always)]
     pub fn record_unlimited<T: Real>(&mut self, delta_rate: &Vector2<T>) {
         for i in 0..2 {
-            // `>` skips a NaN as `f64::max` does (max_rate is never NaN), more cheaply
+            // `f64::max` without its NaN handling: `>` skips a NaN as it does (max_rate is
+            // never NaN), and both are +0 when equal at 0 (an |x|)
             let r = to_f64(delta_rate[i]).abs();
             if r > self.max_rate[i] {
                 self.max_rate[i] = r;

@@ -7,7 +7,7 @@ use super::{RunOptions, ServoDisturbance, Simulator};
 use crate::control::VesselMeasurement;
 use crate::error::{check, Result};
 use crate::model::{Servo, VesselModel};
-use crate::plant::flap_limits::{FlapLimits, LimitCounters, LimitMetrics};
+use crate::plant::flap_limits::{LimitBounds, LimitCounters, LimitMetrics};
 use crate::sea::{PartialMoment, WaveField};
 use nalgebra::{SVector, Vector2};
 
@@ -42,7 +42,7 @@ pub struct Plant<'a> {
     /// τ_w at t_k with sin/cos ψ(t_k): RK4's first stage and the log's sample.
     stage1: Stage,
     /// The servo's physical limits (MODEL.md §12), projected after every substep.
-    limits: FlapLimits<f64>,
+    limits: LimitBounds<f64>,
     /// Some limit is set (else the projection is skipped).
     limited: bool,
     /// What the projection did, over the substeps taken.
@@ -85,7 +85,7 @@ impl<'a> Plant<'a> {
                 sc_psi: (0.0, 0.0),
                 tau: Vector2::zeros(),
             },
-            limits: cfg.plant_limits,
+            limits: cfg.plant_limits.bounds(),
             limited: !cfg.plant_limits.is_none(),
             counters: LimitCounters::new(),
         }
@@ -188,12 +188,12 @@ impl<'a> Plant<'a> {
         let (mut z1, mut z2) = self.step.apply(&self.z1, &self.z2, &g0, &gm, &g1);
         // MODEL.md §12: the stops and rate limits act on the state every later use sees
         // (the next substep, δ at t_k + T_s/2 and t_k + T_s for the vessel, the logs).
-        if !self.limited {
-            self.counters.record_unlimited(&z2);
-        } else {
+        // Where no limit acts (most substeps), nothing but the max |δ̇| to record.
+        if self.limited && self.limits.may_act(&z1, &z2) {
             let p = self.limits.project(&mut z1, &mut z2);
-            self.counters.record(&p, &z2);
+            self.counters.record_projection(&p);
         }
+        self.counters.record_unlimited(&z2);
         self.z1 = z1;
         self.z2 = z2;
         self.j += 1;
