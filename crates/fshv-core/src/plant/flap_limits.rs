@@ -155,12 +155,12 @@ impl<T: Real> LimitBounds<T> {
     /// projection then leaves it as it is). False means the projection is the identity.
     #[inline(always)]
     pub fn may_act(&self, delta: &Vector2<T>, delta_rate: &Vector2<T>) -> bool {
-        // `|`, not `||`: the four compares side by side, one branch on their union
-        let mut any = false;
-        for i in 0..2 {
-            any |= (self.rate[i] < delta_rate[i].abs()) | (self.stop[i] <= delta[i].abs());
-        }
-        any
+        // `|`, not `||`: the compares side by side (one vector compare a pair), one
+        // branch on their union
+        let (d, r) = (delta.abs(), delta_rate.abs());
+        let rate = [self.rate[0] < r[0], self.rate[1] < r[1]];
+        let stop = [self.stop[0] <= d[0], self.stop[1] <= d[1]];
+        (rate[0] | rate[1]) | (stop[0] | stop[1])
     }
 
     /// The projection where a limit may act. With m the bound, +∞ for none: the rate
@@ -178,9 +178,9 @@ impl<T: Real> LimitBounds<T> {
             let (ad, ar) = (d.abs(), r.abs());
             let clamped = (mr < ar) & (ar < inf);
             let at_stop = (md <= ad) & (ad < inf);
-            let into = (r > zero && d > zero) || (r < zero && d < zero);
+            let into = ((r > zero) & (d > zero)) | ((r < zero) & (d < zero));
             let r = if clamped { mr.copysign(r) } else { r };
-            delta_rate[i] = if at_stop && into { zero } else { r };
+            delta_rate[i] = if at_stop & into { zero } else { r };
             delta[i] = if at_stop { md.copysign(d) } else { d };
             out.rate_clamped[i] = clamped;
             out.at_stop[i] = at_stop;
@@ -270,9 +270,11 @@ impl LimitCounters {
             // `f64::max` without its NaN handling: `>` skips a NaN as it does (max_rate is
             // never NaN), and both are +0 when equal at 0 (an |x|)
             let r = to_f64(delta_rate[i]).abs();
-            if r > self.max_rate[i] {
-                self.max_rate[i] = r;
-            }
+            self.max_rate[i] = if r > self.max_rate[i] {
+                r
+            } else {
+                self.max_rate[i]
+            };
         }
     }
 
