@@ -263,7 +263,10 @@ pub(crate) fn check_limits<T: Real>(
     }
 }
 
-/// Clamps each entry of `x` to ±limit; returns the clamped vector and which entries hit.
+/// Clamps each entry of `x` to ±limit; returns the clamped vector and which entries hit
+/// (|x| > limit: a NaN never, and is left as it is). Within the limits (nearly always)
+/// `x` is returned as it is after one branch on both compares: on the fast controller's
+/// latency-bound path the vector is then not taken apart lane by lane and put back.
 #[inline]
 pub(crate) fn clamp2<T: Real>(
     x: nalgebra::Vector2<T>,
@@ -272,15 +275,15 @@ pub(crate) fn clamp2<T: Real>(
     match limits {
         None => (x, [false, false]),
         Some(l) => {
+            let hit = [l[0] < x[0].abs(), l[1] < x[1].abs()];
+            if !(hit[0] | hit[1]) {
+                return (x, hit);
+            }
             let mut y = x;
-            let mut hit = [false; 2];
             for i in 0..2 {
-                if y[i] > l[i] {
-                    y[i] = l[i];
-                    hit[i] = true;
-                } else if y[i] < -l[i] {
-                    y[i] = -l[i];
-                    hit[i] = true;
+                if hit[i] {
+                    // ±limit, the sign of x (x > limit or x < −limit)
+                    y[i] = l[i].copysign(x[i]);
                 }
             }
             (y, hit)
@@ -319,5 +322,48 @@ mod tests {
         let mut g = Gains::DEFAULT;
         g.k1_max = 1.0;
         assert!(format!("{}", g.validate().unwrap_err()).contains("gains.k1_max = 1"));
+    }
+
+    #[test]
+    fn clamp2_is_bitwise_the_clamp_as_written() {
+        use nalgebra::Vector2;
+        // the clamp before its one-branch form: the oracle
+        let written = |x: Vector2<f64>, l: [f64; 2]| {
+            let (mut y, mut hit) = (x, [false; 2]);
+            for i in 0..2 {
+                if y[i] > l[i] {
+                    (y[i], hit[i]) = (l[i], true);
+                } else if y[i] < -l[i] {
+                    (y[i], hit[i]) = (-l[i], true);
+                }
+            }
+            (y, hit)
+        };
+        let l = [1.0f64, 0.25];
+        let mut vals = vec![0.0, 5e-324, 0.1, 1e300, f64::INFINITY, f64::NAN];
+        for b in l {
+            vals.extend([
+                b,
+                f64::from_bits(b.to_bits() - 1),
+                f64::from_bits(b.to_bits() + 1),
+            ]);
+        }
+        let vals: Vec<f64> = vals.iter().flat_map(|&v| [v, -v]).collect();
+        for &a in &vals {
+            for &b in &vals {
+                let x = Vector2::new(a, b);
+                let ((y, hit), (ye, he)) = (clamp2(x, &Some(l)), written(x, l));
+                assert_eq!(
+                    (y.map(f64::to_bits), hit),
+                    (ye.map(f64::to_bits), he),
+                    "{x:?}"
+                );
+                let (y, hit) = clamp2(x, &None);
+                assert_eq!(
+                    (y.map(f64::to_bits), hit),
+                    (x.map(f64::to_bits), [false; 2])
+                );
+            }
+        }
     }
 }
