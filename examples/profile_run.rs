@@ -30,8 +30,9 @@
 //! `cos2` runs the first mode's configuration in the realistic run's cos² sea (what
 //! spreading costs the wave sums), and `plant` the realistic run less its sensors and
 //! estimator (flap limits, the controllers' limits at the stops, turn limits, cos² sea:
-//! what the realistic plant costs beside its measurements); `cos2-time` and `plant-time`
-//! time them against the ideal run as `realistic-time` does.
+//! what the realistic plant costs beside its measurements), `no-estimator` the realistic
+//! run less its estimator (what the sensors add to `plant`); `cos2-time`, `plant-time` and
+//! `no-estimator-time` time them against the ideal run as `realistic-time` does.
 use fshv_core::control::TurnLimits;
 use fshv_core::plant::{flap_limits::FlapLimits, sensors::SensorSpec};
 use fshv_core::sea::spreading::Spreading;
@@ -134,7 +135,9 @@ fn realistic() -> (Simulator, Components) {
     )
 }
 
-/// The simulator and sea of a mode (`realistic`, `cos2`, `plant`; else the ideal run's).
+/// The simulator and sea of a mode (`realistic`, `cos2`, `plant`: realistic less the
+/// sensors and estimator, `no-estimator`: realistic less the estimator; else the ideal
+/// run's).
 fn configuration(mode: &str, ideal: &Simulator, sea: &Components) -> (Simulator, Components) {
     match mode {
         "realistic" => realistic(),
@@ -143,6 +146,14 @@ fn configuration(mode: &str, ideal: &Simulator, sea: &Components) -> (Simulator,
             let (real, short) = realistic();
             let cfg = SimConfig {
                 sensors: SensorSpec::NONE,
+                estimator: None,
+                ..*real.config()
+            };
+            (Simulator::new(cfg).expect("the realistic plant"), short)
+        }
+        "no-estimator" => {
+            let (real, short) = realistic();
+            let cfg = SimConfig {
                 estimator: None,
                 ..*real.config()
             };
