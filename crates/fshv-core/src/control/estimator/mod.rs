@@ -38,10 +38,12 @@
 //! given constants ([`EstimatorMatrices`]; [`SlowEstimator::from_slices`] from row-major
 //! slices). With `std`, [`SlowEstimator::new`] computes them ([`EstimatorMatrices::compute`]:
 //! analytic A_c, nalgebra's Padé matrix exponential, the DARE by doubling) in `f64`.
+mod covariance;
 #[cfg(feature = "std")]
 mod design;
 mod filter;
 mod params;
+mod predict;
 #[cfg(test)]
 mod tests;
 mod typical;
@@ -54,7 +56,9 @@ use super::VesselMeasurement;
 use crate::error::{finite, Error, Result};
 use crate::model::{Vessel, VesselModel};
 use crate::real::{c, Real};
-use nalgebra::{Matrix6, Matrix6x4, SVector, Vector2};
+use covariance::{all_finite, max_abs_diff, propagate, Cols};
+use nalgebra::{ArrayStorage, Matrix6, Matrix6x4, SVector, Vector2};
+use predict::first_non_finite;
 
 /// Names of the slow channels [φ, ψ, p, r], as §13 calls them.
 const CHANNEL: [&str; 4] = ["roll", "yaw", "roll_rate", "yaw_rate"];
@@ -80,9 +84,11 @@ pub struct SlowEstimator<T: Real> {
     par: EstimatorParams<T>,
     model: VesselModel<T>,
     m: EstimatorMatrices<T>,
+    /// 1 / τ_b.
+    inv_tau_b: T,
     /// Kept estimate x⁻ (after step 1 of a tick: x⁺) of tick j = max(k − d, 0).
-    x: SVector<T, 6>,
-    /// Its covariance.
+    x: [T; 6],
+    /// Its covariance; while `steady`, P∞ (P⁺ is then P⁺∞, see [`Self::kept`]).
     p: Matrix6<T>,
     /// δ̂ of ticks j … k − 1, oldest at `head` (a ring of [`MAX_DELAY`]).
     hist: [Vector2<T>; MAX_DELAY],
@@ -94,44 +100,33 @@ pub struct SlowEstimator<T: Real> {
     corrected_k: bool,
     /// The kept estimate predicted over the oldest stored δ̂, as step 2 computed it: the
     /// very step 3 takes next (same state, same δ̂_j), so it is not computed twice.
-    ahead: SVector<T, 6>,
+    ahead: [T; 6],
     /// P⁻ is P∞ itself (from the start, and again once it has converged back to it):
     /// while every channel is kept the correction is then the steady-state one, K = L∞
-    /// and P⁺ = P⁺∞, and P⁻ stays P∞, its fixed point, so neither is computed again.
+    /// and P⁺ = P⁺∞, and P⁻ stays P∞, its fixed point, so neither is computed again
+    /// (nor stored: `p` stays P∞).
     steady: bool,
     /// L∞ and P⁺∞ = (I − L∞H)P∞(I − L∞H)ᵀ + L∞RL∞ᵀ, computed once.
-    steady_gain: Matrix6x4<T>,
+    steady_gain: Cols<T, 4>,
     p_post_inf: Matrix6<T>,
     /// [`STEADY_TOL`] times P∞'s largest entry.
     steady_tol: T,
     /// P∞ is the fixed point of the given A_d, Q_d, R (checked at construction): only
     /// then may the steady-state correction stand in for the recursion.
     fixed_point: bool,
-}
-
-/// A P Aᵀ + Q of a symmetric P: the upper triangle computed and mirrored, so P⁻ is
-/// exactly symmetric (rounding would leave it asymmetric by ~1e-16 a tick, which would
-/// accumulate into the gate's P⁻_ii over a long run) at 3/4 of the dense product's cost.
-fn propagate<T: Real>(a: &Matrix6<T>, p: &Matrix6<T>, q: &Matrix6<T>) -> Matrix6<T> {
-    let ap = a * p;
-    let mut out = *q;
-    for i in 0..6 {
-        for j in i..6 {
-            let mut v = out[(i, j)];
-            for m in 0..6 {
-                v += ap[(i, m)] * a[(j, m)];
-            }
-            out[(i, j)] = v;
-            out[(j, i)] = v;
-        }
-    }
-    out
+    /// Rows 4–5 of A_d are diagonal (as e^{A_c T_s} has them): the time update skips
+    /// their zeros ([`covariance`]).
+    bias_diagonal: bool,
 }
 
 /// A P⁻ within this relative distance of P∞ (max entry) is P∞: the Riccati recursion
 /// converges to it geometrically after a channel returns, and the last 1e-12 of the way
 /// changes no estimate one can measure.
 const STEADY_TOL: f64 = 1e-12;
+
+fn cols<T: Real>(m: &Matrix6<T>) -> &Cols<T, 6> {
+    &m.data.0
+}
 
 impl<T: Real> SlowEstimator<T> {
     /// From given A_d, Q_d, R and P∞ (`no_std`: firmware's constants). `nominal` is the
@@ -143,30 +138,43 @@ impl<T: Real> SlowEstimator<T> {
     ) -> Result<Self> {
         par.validate()?;
         m.validate()?;
-        let (steady_gain, p_post_inf) = filter::joseph(&m.p_inf, &m.r, [true; 4])?;
+        let p_inf = cols(&m.p_inf);
+        let steady_gain = filter::gain(p_inf, &m.r, [true; 4])?;
+        let mut p_post_inf = [[T::zero(); 6]; 6];
+        filter::joseph(p_inf, &steady_gain, &m.r, &mut p_post_inf);
+        let bias_diagonal = covariance::bias_block_diagonal(cols(&m.a_d));
         // constants that do not solve the DARE (hand-typed, or of other sensors) are
         // used as a start only: the recursion then runs every tick, as MODEL.md §17 has
         // it, and converges to the true fixed point
         let tol = c::<T>(1e-9).max(T::default_epsilon() * c::<T>(1e3));
-        let residual = (propagate(&m.a_d, &p_post_inf, &m.q_d) - m.p_inf).amax();
-        let fixed_point = residual <= tol * m.p_inf.amax();
+        let mut p_next = [[T::zero(); 6]; 6];
+        propagate(
+            cols(&m.a_d),
+            &p_post_inf,
+            cols(&m.q_d),
+            bias_diagonal,
+            &mut p_next,
+        );
+        let fixed_point = max_abs_diff(&p_next, p_inf) <= tol * m.p_inf.amax();
         Ok(Self {
             steady: fixed_point,
             fixed_point,
+            bias_diagonal,
             steady_gain,
-            p_post_inf,
+            p_post_inf: Matrix6::from_data(ArrayStorage(p_post_inf)),
             steady_tol: c::<T>(STEADY_TOL) * m.p_inf.amax(),
             par: *par,
+            inv_tau_b: T::one() / par.tau_b,
             model: VesselModel::new(nominal)?,
             m: *m,
-            x: SVector::zeros(),
+            x: [T::zero(); 6],
             p: m.p_inf,
             hist: [Vector2::zeros(); MAX_DELAY],
             head: 0,
             len: 0,
             k: 0,
             corrected_k: false,
-            ahead: SVector::zeros(),
+            ahead: [T::zero(); 6],
         })
     }
 
@@ -188,14 +196,14 @@ impl<T: Real> SlowEstimator<T> {
 
     /// Back to the start of a run: the next call is tick 0 (x⁻ := [y_0, 0, 0], P⁻ := P∞).
     pub fn reset(&mut self) {
-        self.x = SVector::zeros();
+        self.x = [T::zero(); 6];
         self.p = self.m.p_inf;
         self.hist = [Vector2::zeros(); MAX_DELAY];
         self.head = 0;
         self.len = 0;
         self.k = 0;
         self.corrected_k = false;
-        self.ahead = SVector::zeros();
+        self.ahead = [T::zero(); 6];
         self.steady = self.fixed_point;
     }
 
@@ -211,18 +219,25 @@ impl<T: Real> SlowEstimator<T> {
 
     /// The kept estimate (of tick max(k − d, 0)) and its covariance.
     pub fn kept(&self) -> (SVector<T, 6>, Matrix6<T>) {
-        (self.x, self.p)
+        let post_inf = self.steady && self.corrected_k && self.k >= self.par.delay;
+        let p = if post_inf { self.p_post_inf } else { self.p };
+        (self.x.into(), p)
     }
 
     /// L∞ = P∞Hᵀ(HP∞Hᵀ + R)⁻¹, the steady-state gain.
     pub fn steady_gain(&self) -> Result<Matrix6x4<T>> {
-        filter::gain(&self.m.p_inf, &self.m.r, [true; 4])
+        Ok(Matrix6x4::from_data(ArrayStorage(filter::gain(
+            cols(&self.m.p_inf),
+            &self.m.r,
+            [true; 4],
+        )?)))
     }
 
     /// The gain K the kept covariance gives with the channels `kept` (all: K = L∞ at
     /// the start and, to rounding, on every tick while no channel is left out).
     pub fn gain(&self, kept: [bool; 4]) -> Result<Matrix6x4<T>> {
-        filter::gain(&self.p, &self.m.r, kept)
+        let k = filter::gain(cols(&self.kept().1), &self.m.r, kept)?;
+        Ok(Matrix6x4::from_data(ArrayStorage(k)))
     }
 
     /// Steps 1–2 of tick k (MODEL.md §17): corrects the kept estimate with `y` (if
@@ -240,29 +255,38 @@ impl<T: Real> SlowEstimator<T> {
             ));
         }
         let y = [y.roll, y.yaw, y.roll_rate, y.yaw_rate];
-        let (mut x, mut p) = (self.x, self.p);
+        let mut x = self.x;
         if self.k == 0 {
+            // P⁻ is P∞ already (construction or reset)
             for (i, &v) in y.iter().enumerate() {
                 finite(CHANNEL[i], v)?;
             }
-            x = SVector::from([y[0], y[1], y[2], y[3], T::zero(), T::zero()]);
-            p = self.m.p_inf;
+            x = [y[0], y[1], y[2], y[3], T::zero(), T::zero()];
         }
         let mut rejected = [false; 4];
         let corrected = self.k >= self.par.delay;
-        let mut steady = self.steady;
+        // P⁺ when the recursion ran (the steady-state correction leaves `p` at P∞)
+        let (mut post, mut recursion) = ([[T::zero(); 6]; 6], false);
         if corrected {
-            let (nu, kept) = filter::innovations(&x, &p, &self.m.r, &y, self.par.gate);
-            let k;
-            (k, p, steady) = if steady && kept == [true; 4] {
-                (self.steady_gain, self.p_post_inf, true)
+            let p = cols(&self.p);
+            let (nu, kept) = filter::innovations(&x, p, &self.m.r, &y, self.par.gate);
+            if self.steady && kept == [true; 4] {
+                x = filter::add_gain(&x, &self.steady_gain, &nu);
             } else {
-                let (k, p_post) = filter::joseph(&p, &self.m.r, kept)?;
-                (k, p_post, false)
-            };
-            x += k * nu;
-            filter::finite_state("estimator state (overflowed)", x.as_slice())?;
-            filter::finite_state("estimator covariance (overflowed)", p.as_slice())?;
+                let k = filter::gain(p, &self.m.r, kept)?;
+                x = filter::add_gain(&x, &k, &nu);
+                filter::joseph(p, &k, &self.m.r, &mut post);
+                if !all_finite(&post) {
+                    return Err(first_non_finite(
+                        "estimator covariance (overflowed)",
+                        post.as_flattened(),
+                    ));
+                }
+                recursion = true;
+            }
+            if !all_finite(&[x]) {
+                return Err(first_non_finite("estimator state (overflowed)", &x));
+            }
             rejected = kept.map(|k| !k);
         }
         let mut xk = x;
@@ -273,7 +297,10 @@ impl<T: Real> SlowEstimator<T> {
                 ahead = xk;
             }
         }
-        (self.x, self.p, self.corrected_k, self.ahead, self.steady) = (x, p, true, ahead, steady);
+        (self.x, self.corrected_k, self.ahead) = (x, true, ahead);
+        if recursion {
+            (self.p.data.0, self.steady) = (post, false);
+        }
         Ok(EstimatorOutput {
             estimate: VesselMeasurement {
                 roll: xk[0],
@@ -302,8 +329,9 @@ impl<T: Real> SlowEstimator<T> {
         }
         finite("delta_hat[0] (rudder)", delta_hat[0])?;
         finite("delta_hat[1] (aileron)", delta_hat[1])?;
-        let (mut x, mut p, mut head, mut len) = (self.x, self.p, self.head, self.len);
-        let mut steady = self.steady;
+        let (mut x, mut head, mut len) = (self.x, self.head, self.len);
+        // P⁻ of the next tick when the recursion runs (steady: P⁺∞ propagates to P∞)
+        let (mut prior, mut recursion) = ([[T::zero(); 6]; 6], false);
         if self.k >= self.par.delay {
             // over δ̂_j: δ̂_k itself when there is no delay, else the oldest stored, over
             // which step 2 has just predicted the kept estimate (`ahead`)
@@ -313,15 +341,17 @@ impl<T: Real> SlowEstimator<T> {
                 (head, len) = ((head + 1) % MAX_DELAY, len - 1);
                 self.ahead
             };
-            if self.steady {
-                p = self.m.p_inf; // P⁺∞ propagates to P∞
-            } else {
-                p = propagate(&self.m.a_d, &p, &self.m.q_d);
-                filter::finite_state("estimator covariance (overflowed)", p.as_slice())?;
-                if self.fixed_point && (p - self.m.p_inf).amax() <= self.steady_tol {
-                    p = self.m.p_inf;
-                    steady = true;
+            if !self.steady {
+                let m = &self.m;
+                let (a, q) = (cols(&m.a_d), cols(&m.q_d));
+                propagate(a, cols(&self.p), q, self.bias_diagonal, &mut prior);
+                if !all_finite(&prior) {
+                    return Err(first_non_finite(
+                        "estimator covariance (overflowed)",
+                        prior.as_flattened(),
+                    ));
                 }
+                recursion = true;
             }
         }
         // nothing fails past here: the history is written in place (no copy of its ring)
@@ -329,38 +359,16 @@ impl<T: Real> SlowEstimator<T> {
             self.hist[(head + len) % MAX_DELAY] = *delta_hat;
             len += 1;
         }
-        (self.x, self.p, self.head, self.len) = (x, p, head, len);
-        self.steady = steady;
+        if recursion {
+            if self.fixed_point && max_abs_diff(&prior, cols(&self.m.p_inf)) <= self.steady_tol {
+                (self.p, self.steady) = (self.m.p_inf, true);
+            } else {
+                self.p.data.0 = prior;
+            }
+        }
+        (self.x, self.head, self.len) = (x, head, len);
         self.k = self.k.saturating_add(1);
         self.corrected_k = false;
         Ok(())
-    }
-
-    /// One classical RK4 step of T_s of the nominal vessel plus b, δ̂ held (MODEL.md §17).
-    fn predict(&self, x: &SVector<T, 6>, delta: &Vector2<T>) -> Result<SVector<T, 6>> {
-        let ts = self.par.ts;
-        let half = c::<T>(0.5);
-        let f = |x: &SVector<T, 6>| self.derivative(x, delta);
-        let k1 = f(x);
-        let k2 = f(&(x + k1 * (ts * half)));
-        let k3 = f(&(x + k2 * (ts * half)));
-        let k4 = f(&(x + k3 * ts));
-        let next = x + (k1 + (k2 + k3) * c::<T>(2.0) + k4) * (ts / c::<T>(6.0));
-        filter::finite_state("estimator state (overflowed)", next.as_slice())?;
-        Ok(next)
-    }
-
-    fn derivative(&self, x: &SVector<T, 6>, delta: &Vector2<T>) -> SVector<T, 6> {
-        let nu = Vector2::new(x[2], x[3]);
-        let nd = self.model.nu_dot(x[0], &nu, delta, &Vector2::zeros());
-        let inv_tau = T::one() / self.par.tau_b;
-        SVector::from([
-            x[2],
-            x[3] * x[0].cos(),
-            nd[0] + x[4],
-            nd[1] + x[5],
-            -x[4] * inv_tau,
-            -x[5] * inv_tau,
-        ])
     }
 }

@@ -78,8 +78,8 @@ fn p_inf_solves_the_dare_and_is_symmetric_positive_definite() {
     for j in 0..6 {
         let mut dx = SVector::<f64, 6>::zeros();
         dx[j] = h;
-        let fd = (e.derivative(&dx, &Vector2::zeros()) - e.derivative(&-dx, &Vector2::zeros()))
-            / (2.0 * h);
+        let f = |x: SVector<f64, 6>| SVector::from(e.derivative(&x.into(), &Vector2::zeros()));
+        let fd = (f(dx) - f(-dx)) / (2.0 * h);
         assert!(
             (fd - a_c.column(j)).norm() <= 1e-8 * (1.0 + fd.norm()),
             "column {j}"
@@ -260,7 +260,7 @@ fn delayed_filter_corrects_tick_k_minus_d_and_predicts_over_the_stored_inputs() 
             };
             let mut x = kept;
             for dh in &delta[j..k] {
-                x = e.predict(&x, dh).unwrap();
+                x = e.predict(&x.into(), dh).unwrap().into();
             }
             assert_eq!(
                 [
@@ -300,8 +300,9 @@ fn nees_lies_in_the_99_percent_band() {
         for k in 0..=*checks.last().unwrap() {
             e.correct_and_predict(&meas(truth.measure())).unwrap();
             if let Some(i) = checks.iter().position(|&c| c == k) {
-                let err = e.x - truth.x;
-                sums[i] += (err.transpose() * e.p.try_inverse().unwrap() * err)[0];
+                let (x, p) = e.kept();
+                let err = x - truth.x;
+                sums[i] += (err.transpose() * p.try_inverse().unwrap() * err)[0];
             }
             e.advance(&Vector2::zeros()).unwrap();
             truth.step();
