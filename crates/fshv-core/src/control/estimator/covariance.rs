@@ -7,75 +7,115 @@
 //!
 //! A P Aᵀ of a symmetric P is computed as its upper triangle and mirrored, so P⁻ is
 //! exactly symmetric (rounding would leave it asymmetric by ~1e-16 a tick, which would
-//! accumulate into the gate's P⁻_ii over a long run). A_d of MODEL.md §17 is block upper
-//! triangular, A_d = [[F, G], [0, D]] with the bias block D diagonal (b_p and b_r depend
-//! on themselves only): then the rows and terms of D's zeros are skipped. Skipped terms
-//! add exact zeros in the dense sum, so both paths give the same bits.
+//! accumulate into the gate's P⁻_ii over a long run).
+//!
+//! A_d of MODEL.md §17 has exact zeros the kernels skip when they are there ([`Zeros`]):
+//! A_d = [[F, G], [0, D]] with the bias block D diagonal (b_p and b_r depend on
+//! themselves only), and A_d's ψ column is e_ψ (at x = 0 nothing depends on ψ); R is
+//! diagonal. A skipped term adds an exact zero (a unit term, an exact copy) in the dense
+//! sum, whose order is kept, so both paths give the same values.
 use crate::real::Real;
 
 /// A 6 × C matrix as its C columns.
 pub(super) type Cols<T, const C: usize> = [[T; 6]; C];
 
-/// Whether rows 4 and 5 of `a` (column arrays) are diagonal: b_p, b_r driven by
-/// themselves only, as A_d = e^{A_c T_s} has them.
-pub(super) fn bias_block_diagonal<T: Real>(a: &Cols<T, 6>) -> bool {
-    (0..6).all(|j| (4..6).all(|i| i == j || a[j][i] == T::zero()))
+/// The exact zeros of A_d and R that the kernels may skip, found at construction.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(super) struct Zeros {
+    /// A_d's rows 4–5 are diagonal and its column 1 (ψ) is e_ψ.
+    pub a: bool,
+    /// R is diagonal.
+    pub r: bool,
 }
 
-/// A P Aᵀ + Q of a symmetric P (`bias_diagonal`: [`bias_block_diagonal`] holds for A),
-/// into `out`.
+impl Zeros {
+    /// Which of the zeros `a` (column arrays) and `r` have.
+    pub(super) fn of<T: Real>(a: &Cols<T, 6>, r: &nalgebra::Matrix4<T>) -> Self {
+        let (zero, one) = (T::zero(), T::one());
+        let bias = (0..6).all(|j| (4..6).all(|i| i == j || a[j][i] == zero));
+        let psi = (0..6).all(|i| a[1][i] == if i == 1 { one } else { zero });
+        let r_diag = (0..4).all(|j| (0..4).all(|i| i == j || r[(i, j)] == zero));
+        Self {
+            a: bias && psi,
+            r: r_diag,
+        }
+    }
+}
+
+/// A P Aᵀ + Q of a symmetric P (`sparse`: [`Zeros::a`] holds for A).
+#[inline(always)]
 pub(super) fn propagate<T: Real>(
     a: &Cols<T, 6>,
     p: &Cols<T, 6>,
     q: &Cols<T, 6>,
-    bias_diagonal: bool,
-    out: &mut Cols<T, 6>,
-) {
-    if bias_diagonal {
-        propagate_rows::<T, 4>(a, p, q, out)
+    sparse: bool,
+) -> Cols<T, 6> {
+    if sparse {
+        propagate_in::<T, true>(a, p, q)
     } else {
-        propagate_rows::<T, 6>(a, p, q, out)
+        propagate_in::<T, false>(a, p, q)
     }
 }
 
-/// [`propagate`] with rows N.. of A diagonal (N = 6: A dense).
+/// [`propagate`], skipping [`Zeros::a`]'s zeros if `SPARSE`.
 #[inline(always)]
-fn propagate_rows<T: Real, const N: usize>(
+fn propagate_in<T: Real, const SPARSE: bool>(
     a: &Cols<T, 6>,
     p: &Cols<T, 6>,
     q: &Cols<T, 6>,
-    out: &mut Cols<T, 6>,
-) {
-    // A P, column j = Σ_m A[:, m] P[m, j]; its rows N.. are A_ii P[i, j]
+) -> Cols<T, 6> {
+    // A P, column j = Σ_m A[:, m] P[m, j] (sparse: rows 0..4 so, rows 4..6 A_ii P[i, j])
     let mut ap = [[T::zero(); 6]; 6];
     for (apj, pj) in ap.iter_mut().zip(p) {
-        let top = head::<T, N>(apj);
-        for (am, &s) in a.iter().zip(pj) {
-            axpy(top, am.first_chunk().unwrap(), s);
+        let mut col = [T::zero(); 6];
+        for m in 0..6 {
+            if !SPARSE {
+                axpy(&mut col, &a[m], pj[m]);
+            } else if m == 1 {
+                col[1] += pj[1];
+            } else {
+                axpy(head::<T, 4>(&mut col), a[m].first_chunk().unwrap(), pj[m]);
+            }
         }
-        for i in N..6 {
-            apj[i] = a[i][i] * pj[i];
+        if SPARSE {
+            col[4] = a[4][4] * pj[4];
+            col[5] = a[5][5] * pj[5];
         }
+        *apj = col;
     }
     // (A P) Aᵀ + Q, column j = Q[:, j] + Σ_m (A P)[:, m] A[j, m], upper triangle: rows
     // 0..4 for j < 4, all for j = 4, 5
-    *out = *q;
-    for j in 0..4 {
+    let mut out = [[T::zero(); 6]; 6];
+    for (j, (outj, qj)) in out.iter_mut().zip(q).enumerate() {
+        let mut col = *qj;
+        if SPARSE && j >= 4 {
+            axpy(&mut col, &ap[j], a[j][j]);
+            *outj = col;
+            continue;
+        }
         for m in 0..6 {
-            axpy(
-                head::<T, 4>(&mut out[j]),
-                ap[m].first_chunk().unwrap(),
-                a[m][j],
-            );
+            if SPARSE && m == 1 {
+                if j == 1 {
+                    axpy(
+                        head::<T, 4>(&mut col),
+                        ap[1].first_chunk().unwrap(),
+                        T::one(),
+                    );
+                }
+            } else if j < 4 {
+                axpy(
+                    head::<T, 4>(&mut col),
+                    ap[m].first_chunk().unwrap(),
+                    a[m][j],
+                );
+            } else {
+                axpy(&mut col, &ap[m], a[m][j]);
+            }
         }
+        *outj = col;
     }
-    for j in 4..6 {
-        let terms = if j < N { 0..6 } else { j..j + 1 };
-        for m in terms {
-            axpy(&mut out[j], &ap[m], a[m][j]);
-        }
-    }
-    mirror_upper(out);
+    mirror_upper(&mut out);
+    out
 }
 
 /// y += a · s, entry by entry (packed by LLVM). With −s it is y −= a · s to the bit.
@@ -109,11 +149,11 @@ pub(super) fn mirror_upper<T: Real>(m: &mut Cols<T, 6>) {
 pub(super) fn all_finite<T: Real, const C: usize>(m: &[[T; 6]; C]) -> bool {
     let mut acc = [T::zero(); 6];
     for col in m {
-        for i in 0..6 {
-            acc[i] += col[i] * T::zero();
+        for (a, &v) in acc.iter_mut().zip(col) {
+            *a += v * T::zero();
         }
     }
-    acc.iter().all(|&v| v == T::zero())
+    (acc[0] + acc[1]) + (acc[2] + acc[3]) + (acc[4] + acc[5]) == T::zero()
 }
 
 /// max |a_ij − b_ij| (both finite).

@@ -14,6 +14,7 @@ use nalgebra::{Matrix4, Vector4};
 
 /// Lower Cholesky factor of a symmetric 4×4 matrix; `Err` with the first pivot that is
 /// not positive (or not finite).
+#[inline(always)]
 pub(super) fn cholesky4<T: Real>(s: &Matrix4<T>) -> core::result::Result<Matrix4<T>, T> {
     let mut l = Matrix4::zeros();
     for j in 0..4 {
@@ -41,6 +42,7 @@ pub(super) fn cholesky4<T: Real>(s: &Matrix4<T>) -> core::result::Result<Matrix4
 ///
 /// With S = L Lᵀ: Y Lᵀ = P Hᵀ, then K L = Y, each a triangular solve whose unknowns are
 /// whole 6-long columns (the four pivots inverted once).
+#[inline(always)]
 pub(super) fn gain<T: Real>(p: &Cols<T, 6>, r: &Matrix4<T>, kept: [bool; 4]) -> Result<Cols<T, 4>> {
     let mut s = Matrix4::from_fn(|i, j| p[j][i] + r[(i, j)]);
     let mut k: Cols<T, 4> = [p[0], p[1], p[2], p[3]]; // P Hᵀ (P symmetric)
@@ -118,38 +120,61 @@ pub(super) fn innovations<T: Real>(
     (nu, kept)
 }
 
-/// The Joseph form P⁺ = (I − K H) P (I − K H)ᵀ + K R Kᵀ of a symmetric P, into `out`,
-/// its upper triangle computed and mirrored (P⁺ exactly symmetric).
+/// The Joseph form P⁺ = (I − K H) P (I − K H)ᵀ + K R Kᵀ of a symmetric P, its upper
+/// triangle computed and mirrored (P⁺ exactly symmetric); `r_diagonal`: R is
+/// ([`Zeros::r`](super::covariance::Zeros::r)).
 ///
 /// H = [I₄ 0] picks rows, so the congruence needs no 6×6 product: M = (I − K H) P =
 /// P − K P₀:₄,: and M (I − K H)ᵀ = M − M:,₀:₄ Kᵀ; the two terms are summed as Joseph's
 /// (a congruence plus K R Kᵀ).
+#[inline(always)]
 pub(super) fn joseph<T: Real>(
     p: &Cols<T, 6>,
     k: &Cols<T, 4>,
     r: &Matrix4<T>,
-    out: &mut Cols<T, 6>,
-) {
-    let mut m = *p;
-    for (mj, pj) in m.iter_mut().zip(p) {
-        for c in 0..4 {
-            axpy(mj, &k[c], -pj[c]);
-        }
+    r_diagonal: bool,
+) -> Cols<T, 6> {
+    if r_diagonal {
+        joseph_in::<T, true>(p, k, r)
+    } else {
+        joseph_in::<T, false>(p, k, r)
     }
+}
+
+/// [`joseph`], K R as K's columns times R_cc if `R_DIAGONAL`.
+#[inline(always)]
+fn joseph_in<T: Real, const R_DIAGONAL: bool>(
+    p: &Cols<T, 6>,
+    k: &Cols<T, 4>,
+    r: &Matrix4<T>,
+) -> Cols<T, 6> {
+    let mut m = [[T::zero(); 6]; 6];
+    for (mj, pj) in m.iter_mut().zip(p) {
+        let mut col = *pj;
+        for c in 0..4 {
+            axpy(&mut col, &k[c], -pj[c]);
+        }
+        *mj = col;
+    }
+    // K R, column c = Σ_d K[:, d] R[d, c] (R diagonal: K[:, c] R_cc, the same value)
     let mut kr = [[T::zero(); 6]; 4];
     for (c, krc) in kr.iter_mut().enumerate() {
-        for (d, kd) in k.iter().enumerate() {
-            axpy(krc, kd, r[(d, c)]);
+        if R_DIAGONAL {
+            *krc = k[c].map(|v| v * r[(c, c)]);
+            continue;
+        }
+        for d in 0..4 {
+            axpy(krc, &k[d], r[(d, c)]);
         }
     }
     // column j, rows 0..=j (rows 0..4 for j < 4, all for j = 4, 5)
+    #[inline(always)]
     fn column<T: Real, const N: usize>(
         m: &Cols<T, 6>,
         k: &Cols<T, 4>,
         kr: &Cols<T, 4>,
         j: usize,
-        out: &mut [T; 6],
-    ) {
+    ) -> [T; 6] {
         let top = |c: &[T; 6]| -> [T; N] { *c.first_chunk().unwrap() };
         let (mut congruence, mut krk) = (top(&m[j]), [T::zero(); N]);
         for c in 0..4 {
@@ -157,14 +182,18 @@ pub(super) fn joseph<T: Real>(
             axpy(&mut krk, &top(&kr[c]), k[c][j]);
         }
         axpy(&mut congruence, &krk, T::one());
-        *head::<T, N>(out) = congruence;
+        let mut col = m[j];
+        *head::<T, N>(&mut col) = congruence;
+        col
     }
-    for (j, col) in out.iter_mut().enumerate() {
-        if j < 4 {
-            column::<T, 4>(&m, k, &kr, j, col);
+    let mut out = [[T::zero(); 6]; 6];
+    for (j, outj) in out.iter_mut().enumerate() {
+        *outj = if j < 4 {
+            column::<T, 4>(&m, k, &kr, j)
         } else {
-            column::<T, 6>(&m, k, &kr, j, col);
-        }
+            column::<T, 6>(&m, k, &kr, j)
+        };
     }
-    mirror_upper(out);
+    mirror_upper(&mut out);
+    out
 }

@@ -56,7 +56,7 @@ use super::VesselMeasurement;
 use crate::error::{finite, Error, Result};
 use crate::model::{Vessel, VesselModel};
 use crate::real::{c, Real};
-use covariance::{all_finite, max_abs_diff, propagate, Cols};
+use covariance::{all_finite, max_abs_diff, propagate, Cols, Zeros};
 use nalgebra::{ArrayStorage, Matrix6, Matrix6x4, SVector, Vector2};
 use predict::first_non_finite;
 
@@ -114,9 +114,8 @@ pub struct SlowEstimator<T: Real> {
     /// P∞ is the fixed point of the given A_d, Q_d, R (checked at construction): only
     /// then may the steady-state correction stand in for the recursion.
     fixed_point: bool,
-    /// Rows 4–5 of A_d are diagonal (as e^{A_c T_s} has them): the time update skips
-    /// their zeros ([`covariance`]).
-    bias_diagonal: bool,
+    /// The exact zeros of A_d and R the kernels skip ([`covariance`]).
+    zeros: Zeros,
 }
 
 /// A P⁻ within this relative distance of P∞ (max entry) is P∞: the Riccati recursion
@@ -126,6 +125,27 @@ const STEADY_TOL: f64 = 1e-12;
 
 fn cols<T: Real>(m: &Matrix6<T>) -> &Cols<T, 6> {
     &m.data.0
+}
+
+#[inline(always)]
+fn check_state<T: Real>(x: &[T; 6]) -> Result<()> {
+    if all_finite(&[*x]) {
+        Ok(())
+    } else {
+        Err(first_non_finite("estimator state (overflowed)", x))
+    }
+}
+
+#[inline(always)]
+fn check_covariance<T: Real>(p: &Cols<T, 6>) -> Result<()> {
+    if all_finite(p) {
+        Ok(())
+    } else {
+        Err(first_non_finite(
+            "estimator covariance (overflowed)",
+            p.as_flattened(),
+        ))
+    }
 }
 
 impl<T: Real> SlowEstimator<T> {
@@ -139,27 +159,19 @@ impl<T: Real> SlowEstimator<T> {
         par.validate()?;
         m.validate()?;
         let p_inf = cols(&m.p_inf);
+        let zeros = Zeros::of(cols(&m.a_d), &m.r);
         let steady_gain = filter::gain(p_inf, &m.r, [true; 4])?;
-        let mut p_post_inf = [[T::zero(); 6]; 6];
-        filter::joseph(p_inf, &steady_gain, &m.r, &mut p_post_inf);
-        let bias_diagonal = covariance::bias_block_diagonal(cols(&m.a_d));
+        let p_post_inf = filter::joseph(p_inf, &steady_gain, &m.r, zeros.r);
         // constants that do not solve the DARE (hand-typed, or of other sensors) are
         // used as a start only: the recursion then runs every tick, as MODEL.md §17 has
         // it, and converges to the true fixed point
         let tol = c::<T>(1e-9).max(T::default_epsilon() * c::<T>(1e3));
-        let mut p_next = [[T::zero(); 6]; 6];
-        propagate(
-            cols(&m.a_d),
-            &p_post_inf,
-            cols(&m.q_d),
-            bias_diagonal,
-            &mut p_next,
-        );
+        let p_next = propagate(cols(&m.a_d), &p_post_inf, cols(&m.q_d), zeros.a);
         let fixed_point = max_abs_diff(&p_next, p_inf) <= tol * m.p_inf.amax();
         Ok(Self {
             steady: fixed_point,
             fixed_point,
-            bias_diagonal,
+            zeros,
             steady_gain,
             p_post_inf: Matrix6::from_data(ArrayStorage(p_post_inf)),
             steady_tol: c::<T>(STEADY_TOL) * m.p_inf.amax(),
@@ -263,34 +275,38 @@ impl<T: Real> SlowEstimator<T> {
             }
             x = [y[0], y[1], y[2], y[3], T::zero(), T::zero()];
         }
-        let mut rejected = [false; 4];
         let corrected = self.k >= self.par.delay;
-        // P⁺ when the recursion ran (the steady-state correction leaves `p` at P∞)
-        let (mut post, mut recursion) = ([[T::zero(); 6]; 6], false);
-        if corrected {
-            let p = cols(&self.p);
-            let (nu, kept) = filter::innovations(&x, p, &self.m.r, &y, self.par.gate);
-            if self.steady && kept == [true; 4] {
-                x = filter::add_gain(&x, &self.steady_gain, &nu);
-            } else {
-                let k = filter::gain(p, &self.m.r, kept)?;
-                x = filter::add_gain(&x, &k, &nu);
-                filter::joseph(p, &k, &self.m.r, &mut post);
-                if !all_finite(&post) {
-                    return Err(first_non_finite(
-                        "estimator covariance (overflowed)",
-                        post.as_flattened(),
-                    ));
-                }
-                recursion = true;
-            }
-            if !all_finite(&[x]) {
-                return Err(first_non_finite("estimator state (overflowed)", &x));
-            }
-            rejected = kept.map(|k| !k);
+        if !corrected {
+            return self.predict_and_keep(x, [false; 4], false);
         }
-        let mut xk = x;
-        let mut ahead = self.ahead;
+        let p = cols(&self.p);
+        let (nu, kept) = filter::innovations(&x, p, &self.m.r, &y, self.par.gate);
+        let rejected = kept.map(|k| !k);
+        if self.steady && kept == [true; 4] {
+            x = filter::add_gain(&x, &self.steady_gain, &nu);
+            check_state(&x)?;
+            return self.predict_and_keep(x, rejected, true);
+        }
+        // the recursion: P⁺ is committed once nothing else can fail
+        let k = filter::gain(p, &self.m.r, kept)?;
+        x = filter::add_gain(&x, &k, &nu);
+        check_state(&x)?;
+        let post = filter::joseph(p, &k, &self.m.r, self.zeros.r);
+        check_covariance(&post)?;
+        let out = self.predict_and_keep(x, rejected, true)?;
+        (self.p.data.0, self.steady) = (post, false);
+        Ok(out)
+    }
+
+    /// The end of step 2: the corrected kept estimate `x` predicted over the stored δ̂
+    /// for the controller; on success `x` is kept and step 3 is due.
+    fn predict_and_keep(
+        &mut self,
+        x: [T; 6],
+        rejected: [bool; 4],
+        corrected: bool,
+    ) -> Result<EstimatorOutput<T>> {
+        let (mut xk, mut ahead) = (x, self.ahead);
         for i in 0..self.len {
             xk = self.predict(&xk, &self.hist[(self.head + i) % MAX_DELAY])?;
             if i == 0 {
@@ -298,9 +314,6 @@ impl<T: Real> SlowEstimator<T> {
             }
         }
         (self.x, self.corrected_k, self.ahead) = (x, true, ahead);
-        if recursion {
-            (self.p.data.0, self.steady) = (post, false);
-        }
         Ok(EstimatorOutput {
             estimate: VesselMeasurement {
                 roll: xk[0],
@@ -330,9 +343,8 @@ impl<T: Real> SlowEstimator<T> {
         finite("delta_hat[0] (rudder)", delta_hat[0])?;
         finite("delta_hat[1] (aileron)", delta_hat[1])?;
         let (mut x, mut head, mut len) = (self.x, self.head, self.len);
-        // P⁻ of the next tick when the recursion runs (steady: P⁺∞ propagates to P∞)
-        let (mut prior, mut recursion) = ([[T::zero(); 6]; 6], false);
-        if self.k >= self.par.delay {
+        let advanced = self.k >= self.par.delay;
+        if advanced {
             // over δ̂_j: δ̂_k itself when there is no delay, else the oldest stored, over
             // which step 2 has just predicted the kept estimate (`ahead`)
             x = if len == 0 {
@@ -341,30 +353,23 @@ impl<T: Real> SlowEstimator<T> {
                 (head, len) = ((head + 1) % MAX_DELAY, len - 1);
                 self.ahead
             };
-            if !self.steady {
-                let m = &self.m;
-                let (a, q) = (cols(&m.a_d), cols(&m.q_d));
-                propagate(a, cols(&self.p), q, self.bias_diagonal, &mut prior);
-                if !all_finite(&prior) {
-                    return Err(first_non_finite(
-                        "estimator covariance (overflowed)",
-                        prior.as_flattened(),
-                    ));
-                }
-                recursion = true;
+        }
+        // P⁻ ← A_d P⁺ A_dᵀ + Q_d (steady: P⁺∞ propagates to P∞, `p` stays), the last
+        // thing that can fail
+        if advanced && !self.steady {
+            let m = &self.m;
+            let prior = propagate(cols(&m.a_d), cols(&self.p), cols(&m.q_d), self.zeros.a);
+            check_covariance(&prior)?;
+            if self.fixed_point && max_abs_diff(&prior, cols(&m.p_inf)) <= self.steady_tol {
+                (self.p, self.steady) = (m.p_inf, true);
+            } else {
+                self.p.data.0 = prior;
             }
         }
         // nothing fails past here: the history is written in place (no copy of its ring)
         if self.par.delay > 0 {
             self.hist[(head + len) % MAX_DELAY] = *delta_hat;
             len += 1;
-        }
-        if recursion {
-            if self.fixed_point && max_abs_diff(&prior, cols(&self.m.p_inf)) <= self.steady_tol {
-                (self.p, self.steady) = (self.m.p_inf, true);
-            } else {
-                self.p.data.0 = prior;
-            }
         }
         (self.x, self.head, self.len) = (x, head, len);
         self.k = self.k.saturating_add(1);

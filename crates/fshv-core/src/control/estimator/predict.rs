@@ -12,6 +12,7 @@ use nalgebra::Vector2;
 impl<T: Real> SlowEstimator<T> {
     /// One classical RK4 step of T_s from `x` with δ̂ = `delta` held; `Err` (`NonFinite`)
     /// when the next state overflowed.
+    #[inline(always)]
     pub(super) fn predict(&self, x: &[T; 6], delta: &Vector2<T>) -> Result<[T; 6]> {
         let ts = self.par.ts;
         let half = ts * c::<T>(0.5);
@@ -24,14 +25,12 @@ impl<T: Real> SlowEstimator<T> {
         let next: [T; 6] = core::array::from_fn(|i| {
             x[i] + (k1[i] + (k2[i] + k3[i]) * c::<T>(2.0) + k4[i]) * sixth
         });
-        if super::covariance::all_finite(&[next]) {
-            Ok(next)
-        } else {
-            Err(first_non_finite("estimator state (overflowed)", &next))
-        }
+        super::check_state(&next)?;
+        Ok(next)
     }
 
     /// ẋ of the estimator's model at `x` with δ̂ = `delta`.
+    #[inline(always)]
     pub(super) fn derivative(&self, x: &[T; 6], delta: &Vector2<T>) -> [T; 6] {
         let nu = Vector2::new(x[2], x[3]);
         let nd = self.model.nu_dot(x[0], &nu, delta, &Vector2::zeros());
