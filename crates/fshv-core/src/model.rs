@@ -239,13 +239,19 @@ impl<T: Real> VesselModel<T> {
     /// −Cν − Dν − G, eqs. (4)–(5) and MODEL.md's G = [m g GM_T sin φ, 0] \[fix\].
     #[inline(always)]
     pub fn passive_moment(&self, phi: T, nu: &Vector2<T>) -> Vector2<T> {
+        self.passive_moment_sin(phi, phi.sin(), nu)
+    }
+
+    /// [`passive_moment`](Self::passive_moment) with sin φ already at hand.
+    #[inline(always)]
+    pub fn passive_moment_sin(&self, phi: T, sin_phi: T, nu: &Vector2<T>) -> Vector2<T> {
         let p = &self.p;
         let (rp, rr) = (nu[0], nu[1]);
         // D ν
         let d0 = -p.k_p * rp + (-p.k_r - p.k_rphiphi * phi * phi) * rr;
         let d1 = -p.n_p * rp + (-p.n_r - p.n_rrphi * rr * phi) * rr;
         let c1 = self.mxg * p.u0 * rr;
-        Vector2::new(-d0 - self.mgz * phi.sin(), -c1 - d1)
+        Vector2::new(-d0 - self.mgz * sin_phi, -c1 - d1)
     }
 
     /// ν̇ = M⁻¹(B δ + τ_w − C ν − D ν − G), eq. (1).
@@ -257,7 +263,20 @@ impl<T: Real> VesselModel<T> {
         delta: &Vector2<T>,
         tau_w: &Vector2<T>,
     ) -> Vector2<T> {
-        self.m_inv * (self.b * delta + tau_w + self.passive_moment(phi, nu))
+        self.nu_dot_sin(phi, phi.sin(), nu, delta, tau_w)
+    }
+
+    /// [`nu_dot`](Self::nu_dot) with sin φ already at hand.
+    #[inline(always)]
+    pub fn nu_dot_sin(
+        &self,
+        phi: T,
+        sin_phi: T,
+        nu: &Vector2<T>,
+        delta: &Vector2<T>,
+        tau_w: &Vector2<T>,
+    ) -> Vector2<T> {
+        self.m_inv * (self.b * delta + tau_w + self.passive_moment_sin(phi, sin_phi, nu))
     }
 
     /// Time derivative of the vessel state `[φ, ψ, p, r, X, Y]` (rad, rad/s, m).

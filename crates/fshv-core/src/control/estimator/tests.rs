@@ -180,3 +180,41 @@ fn matrices_off_the_fixed_point_run_the_recursion() {
     e.reset();
     assert!(!e.steady);
 }
+
+/// The estimator's sin and cos of φ: within an ulp of `T`'s own on [−π/4, π/4]; beyond,
+/// the step is the one by `T`'s own.
+#[test]
+fn roll_sin_cos_is_within_an_ulp() {
+    let (mut worst64, mut worst32) = (0.0f64, 0.0f64);
+    for i in 0..=200_000 {
+        let x = (i as f64 / 100_000.0 - 1.0) * core::f64::consts::FRAC_PI_4;
+        let (s, c) = predict::kernel_sin_cos(x);
+        let ulp = |v: f64| f64::EPSILON * v.abs().max(f64::MIN_POSITIVE);
+        worst64 = worst64.max((s - x.sin()).abs() / ulp(x.sin()));
+        worst64 = worst64.max((c - x.cos()).abs() / ulp(x.cos()));
+        let xf = x as f32;
+        let (s, c) = predict::kernel_sin_cos(xf);
+        let ulp = |v: f32| f32::EPSILON * v.abs().max(f32::MIN_POSITIVE);
+        worst32 = worst32.max(((s - xf.sin()).abs() / ulp(xf.sin())) as f64);
+        worst32 = worst32.max(((c - xf.cos()).abs() / ulp(xf.cos())) as f64);
+    }
+    eprintln!("sin, cos of |φ| ≤ π/4 against std: {worst64:.2} ε|v| (f64), {worst32:.2} (f32)");
+    assert!(worst64 <= 1.0 && worst32 <= 1.0, "{worst64} {worst32} ulp");
+    for x in [0.0, -0.0, 1e-300, 5e-324] {
+        assert_eq!(predict::kernel_sin_cos(x), (x, 1.0));
+    }
+    let e = plain(0);
+    for phi in [0.5, -0.78, 0.8, -2.5, 1e6] {
+        let x = [phi, 0.1, 0.2, -0.1, 0.01, 0.0];
+        let by_libm = e.rk4(&x, &Vector2::new(0.01, 0.0), |p| p.sin_cos());
+        let step = e.predict(&x, &Vector2::new(0.01, 0.0)).unwrap();
+        if phi.abs() > 0.79 {
+            assert_eq!(step, by_libm, "φ = {phi}: the step by T's sin and cos");
+        } else {
+            let rel = (0..6)
+                .map(|i| (step[i] - by_libm[i]).abs() / by_libm[i].abs())
+                .fold(0.0, f64::max);
+            assert!(rel < 1e-15, "φ = {phi}: {rel:e}");
+        }
+    }
+}
