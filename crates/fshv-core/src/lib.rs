@@ -36,7 +36,9 @@
 //! Without the default `std` feature the crate is `#![no_std]`: only [`model`],
 //! [`control`], [`plant::flap_limits`] and [`hil::frame`] remain, which is what firmware embeds.
 #![cfg_attr(not(any(test, feature = "std")), no_std)]
-// One audited exception: the AVX2 dispatch of the wave sums (`sea::WaveField::incidence`).
+// Two audited exceptions: the AVX2 dispatch of the wave sums (`sea::WaveField::incidence`)
+// and the AVX dispatch of the slow estimator's tick (`control::estimator::SlowEstimator::
+// {correct_and_predict, advance}`), each taken only when the running CPU reports the feature.
 #![deny(unsafe_code)]
 #![warn(missing_docs)]
 

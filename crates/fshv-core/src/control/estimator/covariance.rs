@@ -14,6 +14,7 @@
 //! themselves only), and A_d's ψ column is e_ψ (at x = 0 nothing depends on ψ); R is
 //! diagonal. A skipped term adds an exact zero (a unit term, an exact copy) in the dense
 //! sum, whose order is kept, so both paths give the same values.
+use crate::error::{Error, Result};
 use crate::real::Real;
 
 /// A 6 × C matrix as its C columns.
@@ -114,8 +115,7 @@ fn propagate_in<T: Real, const SPARSE: bool>(
         }
         *outj = col;
     }
-    mirror_upper(&mut out);
-    out
+    symmetric_from_upper(&out)
 }
 
 /// y += a · s, entry by entry (packed by LLVM). With −s it is y −= a · s to the bit.
@@ -132,28 +132,39 @@ pub(super) fn head<T, const N: usize>(v: &mut [T; 6]) -> &mut [T; N] {
     v.first_chunk_mut().unwrap()
 }
 
-/// Copies the upper triangle into the lower (m_ij = m_ji for i > j).
+/// The symmetric matrix of `m`'s upper triangle (m_ij for i ≤ j; the lower one is not
+/// read). Each column is gathered whole from the scalars it needs and then written whole:
+/// scalars written into columns that are next read as vectors would stall those loads
+/// (a load spanning several smaller stores is not forwarded from them).
 #[inline(always)]
-pub(super) fn mirror_upper<T: Real>(m: &mut Cols<T, 6>) {
-    for i in 1..6 {
-        let (left, right) = m.split_at_mut(i);
-        for (j, col) in left.iter_mut().enumerate() {
-            col[i] = right[0][j];
+pub(super) fn symmetric_from_upper<T: Real>(m: &Cols<T, 6>) -> Cols<T, 6> {
+    let mut out = *m;
+    for (j, col) in out.iter_mut().enumerate() {
+        for (i, v) in col.iter_mut().enumerate().skip(j + 1) {
+            *v = m[i][j];
         }
     }
+    out
 }
 
-/// Whether every entry is finite (x · 0 is 0 for a finite x, NaN otherwise; six
-/// independent sums, no branch per entry).
+/// Whether every entry is finite. Their sum is finite if they are, save when it
+/// overflows; only then (or when one is not) are they looked at one by one.
 #[inline(always)]
 pub(super) fn all_finite<T: Real, const C: usize>(m: &[[T; 6]; C]) -> bool {
-    let mut acc = [T::zero(); 6];
-    for col in m {
-        for (a, &v) in acc.iter_mut().zip(col) {
-            *a += v * T::zero();
+    let mut acc = m[0];
+    for col in &m[1..] {
+        for i in 0..6 {
+            acc[i] += col[i];
         }
     }
-    (acc[0] + acc[1]) + (acc[2] + acc[3]) + (acc[4] + acc[5]) == T::zero()
+    let sum = (acc[0] + acc[1]) + (acc[2] + acc[3]) + (acc[4] + acc[5]);
+    sum.is_finite() || each_finite(m.as_flattened())
+}
+
+#[cold]
+#[inline(never)]
+fn each_finite<T: Real>(v: &[T]) -> bool {
+    v.iter().all(|x| x.is_finite())
 }
 
 /// max |a_ij − b_ij| (both finite).
@@ -169,4 +180,39 @@ pub(super) fn max_abs_diff<T: Real>(a: &Cols<T, 6>, b: &Cols<T, 6>) -> T {
     worst
         .into_iter()
         .fold(T::zero(), |w, d| if d > w { d } else { w })
+}
+
+#[inline(always)]
+pub(super) fn check_state<T: Real>(x: &[T; 6]) -> Result<()> {
+    if all_finite(&[*x]) {
+        Ok(())
+    } else {
+        Err(first_non_finite("estimator state (overflowed)", x))
+    }
+}
+
+#[inline(always)]
+pub(super) fn check_covariance<T: Real>(p: &Cols<T, 6>) -> Result<()> {
+    if all_finite(p) {
+        Ok(())
+    } else {
+        Err(first_non_finite(
+            "estimator covariance (overflowed)",
+            p.as_flattened(),
+        ))
+    }
+}
+
+/// The `NonFinite` error of the first entry of `v` that is not finite (`v` has one).
+#[cold]
+pub(super) fn first_non_finite<T: Real>(field: &'static str, v: &[T]) -> Error {
+    let bad = v
+        .iter()
+        .copied()
+        .find(|x| !x.is_finite())
+        .unwrap_or(T::zero());
+    Error::NonFinite {
+        field,
+        value: crate::real::to_f64(bad),
+    }
 }

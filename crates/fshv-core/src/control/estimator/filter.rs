@@ -7,73 +7,84 @@
 //! K = P⁻Hᵀ S⁻¹ is the kept-subset gain P⁻H_𝒦ᵀ S_𝒦⁻¹ in the kept columns and exact zeros
 //! in the others; with those zeros K H = K_𝒦 H_𝒦 and K R Kᵀ = K_𝒦 R_𝒦 K_𝒦ᵀ, so the
 //! Joseph update is the subset formula as well. No heap, no branch on |𝒦|.
-use super::covariance::{axpy, head, mirror_upper, Cols};
+use super::covariance::{axpy, head, symmetric_from_upper, Cols};
 use crate::error::{Error, Result};
-use crate::real::{to_f64, wrap_pi, Real};
+use crate::real::{c, to_f64, wrap_pi, Real};
 use nalgebra::{Matrix4, Vector4};
 
-/// Lower Cholesky factor of a symmetric 4×4 matrix; `Err` with the first pivot that is
-/// not positive (or not finite).
+/// S⁻¹ of a symmetric positive definite 4×4 S, by its 2×2 blocks S = [[A, B], [Bᵀ, D]]:
+/// with W = A⁻¹B and the Schur complement Z = D − BᵀW,
+/// S⁻¹ = [[A⁻¹ + W Z⁻¹ Wᵀ, −W Z⁻¹], [−Z⁻¹Wᵀ, Z⁻¹]], the 2×2 inverses by their
+/// determinants: two divisions deep, where a Cholesky solve chains four square roots
+/// and eight divisions. S is positive definite iff A₀₀, det A, Z₀₀ and det Z are (its
+/// Cholesky pivots are A₀₀, det A / A₀₀, Z₀₀, det Z / Z₀₀); `Err` with the first pivot
+/// that is not positive (or not finite). Column arrays; exactly symmetric.
 #[inline(always)]
-pub(super) fn cholesky4<T: Real>(s: &Matrix4<T>) -> core::result::Result<Matrix4<T>, T> {
-    let mut l = Matrix4::zeros();
-    for j in 0..4 {
-        let mut d = s[(j, j)];
-        for k in 0..j {
-            d -= l[(j, k)] * l[(j, k)];
-        }
-        if d <= T::zero() || !d.is_finite() {
-            return Err(d);
-        }
-        let ljj = d.sqrt();
-        l[(j, j)] = ljj;
-        for i in j + 1..4 {
-            let mut v = s[(i, j)];
-            for k in 0..j {
-                v -= l[(i, k)] * l[(j, k)];
-            }
-            l[(i, j)] = v / ljj;
-        }
+pub(super) fn spd_inverse4<T: Real>(s: &[[T; 4]; 4]) -> core::result::Result<[[T; 4]; 4], T> {
+    let inv2 = |a: T, b: T, d: T| {
+        let det = a * d - b * b;
+        let f = T::one() / det;
+        (det, [[d * f, -b * f], [-b * f, a * f]])
+    };
+    let (det_a, ai) = inv2(s[0][0], s[1][0], s[1][1]);
+    let b = [[s[2][0], s[2][1]], [s[3][0], s[3][1]]]; // B's columns
+                                                      // W = A⁻¹B (columns), then Z = D − BᵀW
+    let w_ = |i: usize, j: usize| ai[0][i] * b[j][0] + ai[1][i] * b[j][1];
+    let w = [[w_(0, 0), w_(1, 0)], [w_(0, 1), w_(1, 1)]];
+    let z = |i: usize, j: usize| s[2 + j][2 + i] - (b[i][0] * w[j][0] + b[i][1] * w[j][1]);
+    let (z00, z01, z11) = (z(0, 0), z(0, 1), z(1, 1));
+    let (det_z, zi) = inv2(z00, z01, z11);
+    let positive = |v: T| v > T::zero() && v < c::<T>(f64::INFINITY);
+    if !(positive(s[0][0]) && positive(det_a) && positive(z00) && positive(det_z)) {
+        let pivots = [s[0][0], det_a / s[0][0], z00, det_z / z00];
+        return Err(pivots.into_iter().find(|&v| !positive(v)).unwrap_or(det_z));
     }
-    Ok(l)
+    // V = W Z⁻¹; the top-left block A⁻¹ + V Wᵀ, its upper triangle mirrored
+    let v_ = |i: usize, j: usize| w[0][i] * zi[j][0] + w[1][i] * zi[j][1];
+    let v = [[v_(0, 0), v_(1, 0)], [v_(0, 1), v_(1, 1)]];
+    let tl = |i: usize, j: usize| ai[j][i] + (v[0][i] * w[0][j] + v[1][i] * w[1][j]);
+    let (t00, t01, t11) = (tl(0, 0), tl(0, 1), tl(1, 1));
+    Ok([
+        [t00, t01, -v[0][0], -v[1][0]],
+        [t01, t11, -v[0][1], -v[1][1]],
+        [-v[0][0], -v[0][1], zi[0][0], zi[0][1]],
+        [-v[1][0], -v[1][1], zi[1][0], zi[1][1]],
+    ])
 }
 
-/// K = P Hᵀ S⁻¹, S = H P Hᵀ + R (channels not `kept` inert), as 4 columns.
-///
-/// With S = L Lᵀ: Y Lᵀ = P Hᵀ, then K L = Y, each a triangular solve whose unknowns are
-/// whole 6-long columns (the four pivots inverted once).
+/// K = P Hᵀ S⁻¹, S = H P Hᵀ + R (channels not `kept` inert), as 4 columns: column c is
+/// Σ_d (P Hᵀ):,d (S⁻¹)_dc, all four at once ([`spd_inverse4`]).
 #[inline(always)]
 pub(super) fn gain<T: Real>(p: &Cols<T, 6>, r: &Matrix4<T>, kept: [bool; 4]) -> Result<Cols<T, 4>> {
-    let mut s = Matrix4::from_fn(|i, j| p[j][i] + r[(i, j)]);
-    let mut k: Cols<T, 4> = [p[0], p[1], p[2], p[3]]; // P Hᵀ (P symmetric)
-    for i in 0..4 {
-        if !kept[i] {
-            s.fill_row(i, T::zero());
-            s.fill_column(i, T::zero());
-            s[(i, i)] = T::one();
-            k[i] = [T::zero(); 6];
+    let r = &r.data.0;
+    let mut s = [[T::zero(); 4]; 4];
+    for (sj, (pj, rj)) in s.iter_mut().zip(p.iter().zip(r)) {
+        for i in 0..4 {
+            sj[i] = pj[i] + rj[i];
         }
     }
-    let l = cholesky4(&s).map_err(|pivot| {
+    let mut ph: Cols<T, 4> = [p[0], p[1], p[2], p[3]]; // P Hᵀ (P symmetric)
+    if kept != [true; 4] {
+        for i in (0..4).filter(|&i| !kept[i]) {
+            for (j, sj) in s.iter_mut().enumerate() {
+                sj[i] = if i == j { T::one() } else { T::zero() };
+            }
+            s[i] = [T::zero(); 4];
+            s[i][i] = T::one();
+            ph[i] = [T::zero(); 6];
+        }
+    }
+    let si = spd_inverse4(&s).map_err(|pivot| {
         Error::singular(
             "estimator innovation covariance H P Hᵀ + R (not positive definite; the value is its failed Cholesky pivot)",
             to_f64(pivot),
         )
     })?;
-    let inv: [T; 4] = core::array::from_fn(|i| T::one() / l[(i, i)]);
-    for c in 0..4 {
-        for m in 0..c {
-            let y = k[m];
-            axpy(&mut k[c], &y, -l[(c, m)]);
+    let mut k = [[T::zero(); 6]; 4];
+    for (kc, sc) in k.iter_mut().zip(&si) {
+        for i in 0..6 {
+            kc[i] = (ph[0][i] * sc[0] + ph[1][i] * sc[1]) + (ph[2][i] * sc[2] + ph[3][i] * sc[3]);
         }
-        k[c] = k[c].map(|v| v * inv[c]);
-    }
-    for c in (0..4).rev() {
-        for m in c + 1..4 {
-            let y = k[m];
-            axpy(&mut k[c], &y, -l[(m, c)]);
-        }
-        k[c] = k[c].map(|v| v * inv[c]);
     }
     Ok(k)
 }
@@ -160,7 +171,9 @@ fn joseph_in<T: Real, const R_DIAGONAL: bool>(
     let mut kr = [[T::zero(); 6]; 4];
     for (c, krc) in kr.iter_mut().enumerate() {
         if R_DIAGONAL {
-            *krc = k[c].map(|v| v * r[(c, c)]);
+            for (v, &kv) in krc.iter_mut().zip(&k[c]) {
+                *v = kv * r[(c, c)];
+            }
             continue;
         }
         for d in 0..4 {
@@ -194,6 +207,5 @@ fn joseph_in<T: Real, const R_DIAGONAL: bool>(
             column::<T, 6>(&m, k, &kr, j)
         };
     }
-    mirror_upper(&mut out);
-    out
+    symmetric_from_upper(&out)
 }

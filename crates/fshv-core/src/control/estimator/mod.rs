@@ -46,6 +46,7 @@ mod params;
 mod predict;
 #[cfg(test)]
 mod tests;
+mod tick;
 mod typical;
 
 #[cfg(feature = "std")]
@@ -53,12 +54,11 @@ pub use design::{continuous_jacobian, dare};
 pub use params::{EstimatorMatrices, EstimatorParams, DEFAULT_GATE, MAX_DELAY, MIN_R};
 
 use super::VesselMeasurement;
-use crate::error::{finite, Error, Result};
+use crate::error::Result;
 use crate::model::{Vessel, VesselModel};
 use crate::real::{c, Real};
-use covariance::{all_finite, max_abs_diff, propagate, Cols, Zeros};
+use covariance::{max_abs_diff, propagate, Cols, Zeros};
 use nalgebra::{ArrayStorage, Matrix6, Matrix6x4, SVector, Vector2};
-use predict::first_non_finite;
 
 /// Names of the slow channels [φ, ψ, p, r], as §13 calls them.
 const CHANNEL: [&str; 4] = ["roll", "yaw", "roll_rate", "yaw_rate"];
@@ -116,6 +116,8 @@ pub struct SlowEstimator<T: Real> {
     fixed_point: bool,
     /// The exact zeros of A_d and R the kernels skip ([`covariance`]).
     zeros: Zeros,
+    /// The CPU has AVX: the tick runs its AVX build ([`tick`]).
+    avx: bool,
 }
 
 /// A P⁻ within this relative distance of P∞ (max entry) is P∞: the Riccati recursion
@@ -125,27 +127,6 @@ const STEADY_TOL: f64 = 1e-12;
 
 fn cols<T: Real>(m: &Matrix6<T>) -> &Cols<T, 6> {
     &m.data.0
-}
-
-#[inline(always)]
-fn check_state<T: Real>(x: &[T; 6]) -> Result<()> {
-    if all_finite(&[*x]) {
-        Ok(())
-    } else {
-        Err(first_non_finite("estimator state (overflowed)", x))
-    }
-}
-
-#[inline(always)]
-fn check_covariance<T: Real>(p: &Cols<T, 6>) -> Result<()> {
-    if all_finite(p) {
-        Ok(())
-    } else {
-        Err(first_non_finite(
-            "estimator covariance (overflowed)",
-            p.as_flattened(),
-        ))
-    }
 }
 
 impl<T: Real> SlowEstimator<T> {
@@ -172,6 +153,7 @@ impl<T: Real> SlowEstimator<T> {
             steady: fixed_point,
             fixed_point,
             zeros,
+            avx: tick::has_avx(),
             steady_gain,
             p_post_inf: Matrix6::from_data(ArrayStorage(p_post_inf)),
             steady_tol: c::<T>(STEADY_TOL) * m.p_inf.amax(),
@@ -259,72 +241,13 @@ impl<T: Real> SlowEstimator<T> {
     /// non-finite y (it starts the estimate); a state or covariance that overflowed or
     /// an innovation covariance not positive definite.
     pub fn correct_and_predict(&mut self, y: &VesselMeasurement<T>) -> Result<EstimatorOutput<T>> {
-        if self.corrected_k {
-            return Err(Error::invalid(
-                "estimator call order (correct_and_predict twice at tick)",
-                self.k as f64,
-                "followed by advance(delta_hat) before the next tick",
-            ));
+        #[cfg(all(feature = "std", target_arch = "x86_64"))]
+        if self.avx {
+            // SAFETY: `avx` is true only if the running CPU reports AVX (`tick::has_avx`).
+            #[allow(unsafe_code)]
+            return unsafe { self.correct_and_predict_avx(y) };
         }
-        let y = [y.roll, y.yaw, y.roll_rate, y.yaw_rate];
-        let mut x = self.x;
-        if self.k == 0 {
-            // P⁻ is P∞ already (construction or reset)
-            for (i, &v) in y.iter().enumerate() {
-                finite(CHANNEL[i], v)?;
-            }
-            x = [y[0], y[1], y[2], y[3], T::zero(), T::zero()];
-        }
-        let corrected = self.k >= self.par.delay;
-        if !corrected {
-            return self.predict_and_keep(x, [false; 4], false);
-        }
-        let p = cols(&self.p);
-        let (nu, kept) = filter::innovations(&x, p, &self.m.r, &y, self.par.gate);
-        let rejected = kept.map(|k| !k);
-        if self.steady && kept == [true; 4] {
-            x = filter::add_gain(&x, &self.steady_gain, &nu);
-            check_state(&x)?;
-            return self.predict_and_keep(x, rejected, true);
-        }
-        // the recursion: P⁺ is committed once nothing else can fail
-        let k = filter::gain(p, &self.m.r, kept)?;
-        x = filter::add_gain(&x, &k, &nu);
-        check_state(&x)?;
-        let post = filter::joseph(p, &k, &self.m.r, self.zeros.r);
-        check_covariance(&post)?;
-        let out = self.predict_and_keep(x, rejected, true)?;
-        (self.p.data.0, self.steady) = (post, false);
-        Ok(out)
-    }
-
-    /// The end of step 2: the corrected kept estimate `x` predicted over the stored δ̂
-    /// for the controller; on success `x` is kept and step 3 is due.
-    fn predict_and_keep(
-        &mut self,
-        x: [T; 6],
-        rejected: [bool; 4],
-        corrected: bool,
-    ) -> Result<EstimatorOutput<T>> {
-        let (mut xk, mut ahead) = (x, self.ahead);
-        for i in 0..self.len {
-            xk = self.predict(&xk, &self.hist[(self.head + i) % MAX_DELAY])?;
-            if i == 0 {
-                ahead = xk;
-            }
-        }
-        (self.x, self.corrected_k, self.ahead) = (x, true, ahead);
-        Ok(EstimatorOutput {
-            estimate: VesselMeasurement {
-                roll: xk[0],
-                yaw: xk[1],
-                roll_rate: xk[2],
-                yaw_rate: xk[3],
-            },
-            bias: Vector2::new(xk[4], xk[5]),
-            rejected,
-            corrected,
-        })
+        self.correct_and_predict_in(y)
     }
 
     /// Step 3 of tick k (MODEL.md §17), after the slow controller ran: stores δ̂_k =
@@ -333,47 +256,12 @@ impl<T: Real> SlowEstimator<T> {
     /// (state untouched): not preceded by `correct_and_predict`, a non-finite δ̂, an
     /// overflowed state or covariance.
     pub fn advance(&mut self, delta_hat: &Vector2<T>) -> Result<()> {
-        if !self.corrected_k {
-            return Err(Error::invalid(
-                "estimator call order (advance before correct_and_predict at tick)",
-                self.k as f64,
-                "preceded by correct_and_predict(y) at the same tick",
-            ));
+        #[cfg(all(feature = "std", target_arch = "x86_64"))]
+        if self.avx {
+            // SAFETY: `avx` is true only if the running CPU reports AVX (`tick::has_avx`).
+            #[allow(unsafe_code)]
+            return unsafe { self.advance_avx(delta_hat) };
         }
-        finite("delta_hat[0] (rudder)", delta_hat[0])?;
-        finite("delta_hat[1] (aileron)", delta_hat[1])?;
-        let (mut x, mut head, mut len) = (self.x, self.head, self.len);
-        let advanced = self.k >= self.par.delay;
-        if advanced {
-            // over δ̂_j: δ̂_k itself when there is no delay, else the oldest stored, over
-            // which step 2 has just predicted the kept estimate (`ahead`)
-            x = if len == 0 {
-                self.predict(&x, delta_hat)?
-            } else {
-                (head, len) = ((head + 1) % MAX_DELAY, len - 1);
-                self.ahead
-            };
-        }
-        // P⁻ ← A_d P⁺ A_dᵀ + Q_d (steady: P⁺∞ propagates to P∞, `p` stays), the last
-        // thing that can fail
-        if advanced && !self.steady {
-            let m = &self.m;
-            let prior = propagate(cols(&m.a_d), cols(&self.p), cols(&m.q_d), self.zeros.a);
-            check_covariance(&prior)?;
-            if self.fixed_point && max_abs_diff(&prior, cols(&m.p_inf)) <= self.steady_tol {
-                (self.p, self.steady) = (m.p_inf, true);
-            } else {
-                self.p.data.0 = prior;
-            }
-        }
-        // nothing fails past here: the history is written in place (no copy of its ring)
-        if self.par.delay > 0 {
-            self.hist[(head + len) % MAX_DELAY] = *delta_hat;
-            len += 1;
-        }
-        (self.x, self.head, self.len) = (x, head, len);
-        self.k = self.k.saturating_add(1);
-        self.corrected_k = false;
-        Ok(())
+        self.advance_in(delta_hat)
     }
 }

@@ -178,7 +178,7 @@ impl<T: Real> EstimatorMatrices<T> {
         check_symmetric("estimator.q_d (asymmetry)", &self.q_d)?;
         check_symmetric("estimator.p_inf (asymmetry)", &self.p_inf)?;
         check_symmetric("estimator.r (asymmetry)", &self.r)?;
-        if let Err(pivot) = filter::cholesky4(&self.r) {
+        if let Err(pivot) = filter::spd_inverse4(&self.r.data.0) {
             return Err(Error::invalid(
                 "estimator.r (Cholesky pivot)",
                 to_f64(pivot),

@@ -4,8 +4,9 @@
 //! ```text
 //! φ̇ = p,  ψ̇ = r cos φ,  ν̇ = M0⁻¹(B0 δ̂ − C0 ν − D0 ν − G0) + b,  ḃ = −b/τ_b
 //! ```
+use super::covariance::check_state;
 use super::SlowEstimator;
-use crate::error::{Error, Result};
+use crate::error::Result;
 use crate::real::{c, Real};
 use nalgebra::Vector2;
 
@@ -22,7 +23,7 @@ impl<T: Real> SlowEstimator<T> {
                 phi.sin_cos()
             }
         });
-        super::check_state(&next)?;
+        check_state(&next)?;
         Ok(next)
     }
 
@@ -109,18 +110,4 @@ pub(super) fn kernel_sin_cos<T: Real>(x: T) -> (T, T) {
     let hz = c::<T>(0.5) * z;
     let w = one - hz;
     (sin, w + (((one - w) - hz) + z * r))
-}
-
-/// The `NonFinite` error of the first entry of `v` that is not finite (`v` has one).
-#[cold]
-pub(super) fn first_non_finite<T: Real>(field: &'static str, v: &[T]) -> Error {
-    let bad = v
-        .iter()
-        .copied()
-        .find(|x| !x.is_finite())
-        .unwrap_or(T::zero());
-    Error::NonFinite {
-        field,
-        value: crate::real::to_f64(bad),
-    }
 }

@@ -1,4 +1,5 @@
 use super::*;
+use crate::error::Error;
 use nalgebra::Matrix4;
 
 /// A filter whose matrices need no std: identity dynamics, unit covariances.

@@ -378,3 +378,37 @@ fn typical_constants_are_the_computed_matrices() {
     }
     assert_eq!(t.r, m.r);
 }
+
+/// The tick's AVX build is the portable one to the bit: the same operations in the same
+/// order, on wider registers (a gated, delayed run with the recursion and the shortcut).
+#[test]
+fn avx_and_portable_ticks_agree_to_the_bit() {
+    for d in [0, 1, 3] {
+        let mut fast = est(&scaled(1.0, d, DEFAULT_GATE));
+        let mut portable = SlowEstimator { avx: false, ..fast };
+        eprintln!("d = {d}: the CPU has AVX: {}", fast.avx);
+        let mut truth = Truth::new(fast.matrices(), 31);
+        let bits = |e: &SlowEstimator<f64>| -> Vec<u64> {
+            let (x, p) = e.kept();
+            x.iter().chain(p.iter()).map(|v| v.to_bits()).collect()
+        };
+        for k in 0..2000 {
+            let mut y = truth.measure();
+            if k % 300 == 7 {
+                y[k % 4] += 0.2; // a gate rejection, then the recursion back to P∞
+            }
+            let (a, b) = (
+                fast.correct_and_predict(&meas(y)),
+                portable.correct_and_predict(&meas(y)),
+            );
+            assert_eq!(format!("{a:?}"), format!("{b:?}"), "d = {d}, tick {k}");
+            assert_eq!(bits(&fast), bits(&portable), "d = {d}, tick {k}");
+            let delta = Vector2::new(0.02 * (k as f64 * 0.01).sin(), -0.01);
+            fast.advance(&delta).unwrap();
+            portable.advance(&delta).unwrap();
+            assert_eq!(bits(&fast), bits(&portable), "d = {d}, tick {k}");
+            truth.step();
+        }
+        assert_eq!(fast.steady, portable.steady);
+    }
+}
