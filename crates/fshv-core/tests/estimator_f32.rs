@@ -7,19 +7,20 @@
 //! Issue #21's must-hold, "the f32 estimator agrees with f64 to 1e-5 rad in heading over
 //! the 60° case": the f32 estimator fed the very measurements and δ̂ of the f64 run hands
 //! its controller a heading within 1e-5 rad of the f64 estimator's at every tick of the
-//! 60 s (measured: 5.9e-7 rad for `rise_dob`, 8.3e-7 for the baseline). With the
+//! 60 s (measured: 8.4e-7 rad for `rise_dob`, 8.1e-7 for the baseline). With the
 //! controllers in f32 too, the closed loops drift
 //! apart for reasons that are not the estimator's (printed:
 //! `cargo test -p fshv-core --test estimator_f32 -- --nocapture`):
 //! - the first 20 s (the length of MODEL.md's test vector and of tests/precision.rs):
-//!   1.1e-6 rad for both controllers — holds;
-//! - the whole 60 s of §17's case: 1.14e-5 rad (baseline) and 1.64e-4 rad (`rise_dob`) —
-//!   does NOT hold, for two reasons that are not the estimator's (docs/estimation.md):
+//!   8.9e-7 rad (`rise_dob`) and 5.2e-7 rad (baseline) — holds;
+//! - the whole 60 s of §17's case: 1.13e-5 rad (baseline) and 1.17e-5 rad (`rise_dob`) —
+//!   does NOT hold, for reasons that are not the estimator's (docs/estimation.md):
 //!   the f32 reference model's ψ_d stagnates as it nears ψ_c (its increments fall below
 //!   half an ulp of 1.05 rad: |Δψ_d| reaches 1.3e-5 rad by 60 s, with or without the
-//!   estimator, also with perfect sensors), and RISE's β sgn(e2) flips on a different tick
-//!   in f32 once (t = 38.40 s: a 1e-3 rad step of δ_cmd; with β = 0 the burst is gone).
-//!   The 60 s closed loops are held to 1e-3 rad, the size of that step.
+//!   estimator, also with perfect sensors), and RISE's β sgn(e2) may flip on a different
+//!   tick in f32, depending on the noise's draw (with 0.2.0's noise it did once, at
+//!   t = 38.40 s: a 1e-3 rad step of δ_cmd, 1.64e-4 rad of heading; with 0.3.0's it
+//!   does not). The 60 s closed loops are held to 1e-3 rad, the size of that step.
 #![cfg(feature = "std")] // the simulator is std
 use fshv_core::control::Gains;
 use fshv_core::control::{SlowEstimator, VesselMeasurement};
