@@ -356,7 +356,7 @@ def test_the_estimator_lowers_the_flap_rates_on_the_realistic_plant():
     towards 30°, seed 1, perturbed plant, d2): the realistic plant without and with
     `Estimator.typical()`, and without sensors. With the estimator both controllers' rms
     flap rates fall (measured here: rudder 2.1x for rise_dob, 3.8x for state_feedback;
-    aileron 2.9x and 5.4x; the plant's rate limit and u_max = 1 already cap the unfiltered
+    aileron 2.9x and 5.3x; the plant's rate limit and u_max = 1 already cap the unfiltered
     chatter, so the factors are below the sensors-alone >= 3x of issue 21), they come within
     2.5x of the sensor-free run's (1.3-1.9x), and heading and roll barely move."""
     from fshv.model.presets import SERVO_DISTURBANCE, perturbed_plant

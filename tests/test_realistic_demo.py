@@ -19,8 +19,8 @@ from fshv.studies.paper import realistic
 COURSE, DURATION, HS, SEED = 60.0, 20.0, 1.5, 3
 #: The flap rates' safe lower bounds for (rms without the estimator) / (rms with it) on the
 #: realistic plant, rudder and aileron, both controllers. Measured over the demo's turn
-#: (20 and 60 s, sea seeds 1-8) and the report's cases: rudder 2.05-2.3x for rise_dob,
-#: 3.1-3.8x for state_feedback; aileron 2.6-3.1x and 4.3-5.4x (the issue's >= 3x is for
+#: (20 and 60 s, sea seeds 1-8) and the report's cases: rudder 2.0-2.3x for rise_dob,
+#: 3.1-4.0x for state_feedback; aileron 2.6-3.1x and 4.4-5.5x (the issue's >= 3x is for
 #: the sensors alone: the realistic plant's rate limit and u_max = 1 already cap the
 #: unfiltered chatter of rise_dob, docs/realistic.md).
 MIN_FACTOR = {"rms_delta_rate_r_deg_s": 1.8, "rms_delta_rate_a_deg_s": 2.2}

@@ -428,7 +428,7 @@ REJECTED = ("rejected_roll", "rejected_yaw", "rejected_roll_rate", "rejected_yaw
 
 
 def _span(values: List[float], percent: bool) -> str:
-    """Factors ``2.1–2.2×`` or changes ``by −16 % to +12 %`` (one value if they round alike)."""
+    """Factors ``2–2.3×`` or changes ``by −15 % to +9 %`` (one value if they round alike)."""
     form = "{:+.0f} %" if percent else "{:.2g}"
     lo, hi = (form.format(v).replace("-", "−") for v in (min(values), max(values)))
     if percent:
