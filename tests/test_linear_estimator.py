@@ -159,7 +159,7 @@ def test_step_with_the_estimator_matches_the_simulator(record_property):
         # the baseline, whose feedback linearisation decouples the axes
         assert d["max_roll_error_deg"] < 0.1 * d["roll_peak_lin_deg"], controller
     # the typical sensors (noise on every channel, the encoders' quantum): over 8 noise
-    # seeds the run differs from the linear model by 0.35-1.2 % of a 10° change (0.6 % on
+    # seeds the run differs from the linear model by 0.43-1.03 % of a 10° change (0.7 % on
     # average: one draw is no measure of it), and still by 0.3 % with a tenth of the noise
     # (the quantised flap encoders and δ̇ noise the linear model has not)
     sim = fshv.Simulator(sensors=TYPICAL, estimator=LINEAR_EST)
