@@ -54,8 +54,16 @@ pub(super) fn propagate<T: Real>(
     if sparse {
         propagate_in::<T, true>(a, p, q)
     } else {
-        propagate_in::<T, false>(a, p, q)
+        propagate_dense(a, p, q)
     }
+}
+
+/// [`propagate`] of an A_d without [`Zeros::a`]'s zeros (hand-typed constants), out of
+/// line: the tick's code keeps to the path it takes.
+#[cold]
+#[inline(never)]
+fn propagate_dense<T: Real>(a: &Cols<T, 6>, p: &Cols<T, 6>, q: &Cols<T, 6>) -> Cols<T, 6> {
+    propagate_in::<T, false>(a, p, q)
 }
 
 /// [`propagate`], skipping [`Zeros::a`]'s zeros if `SPARSE`.

@@ -148,8 +148,15 @@ pub(super) fn joseph<T: Real>(
     if r_diagonal {
         joseph_in::<T, true>(p, k, r)
     } else {
-        joseph_in::<T, false>(p, k, r)
+        joseph_dense_r(p, k, r)
     }
+}
+
+/// [`joseph`] with an R that is not diagonal (hand-typed constants), out of line.
+#[cold]
+#[inline(never)]
+fn joseph_dense_r<T: Real>(p: &Cols<T, 6>, k: &Cols<T, 4>, r: &Matrix4<T>) -> Cols<T, 6> {
+    joseph_in::<T, false>(p, k, r)
 }
 
 /// [`joseph`], K R as K's columns times R_cc if `R_DIAGONAL`.
