@@ -219,3 +219,32 @@ fn roll_sin_cos_is_within_an_ulp() {
         }
     }
 }
+
+/// The kernels that skip A_d's and R's zeros give the dense kernels' values (a skipped
+/// term is an exact zero, or a unit, of the dense sum in the same order).
+#[test]
+fn sparse_kernels_are_the_dense_ones() {
+    let m = EstimatorMatrices::TYPICAL;
+    let (a, q) = (m.a_d.data.0, m.q_d.data.0);
+    let zeros = covariance::Zeros::of(&a, &m.r);
+    assert!(zeros.a && zeros.r, "TYPICAL has the zeros");
+    // a symmetric P of no structure
+    let p: Cols<f64, 6> = core::array::from_fn(|j| {
+        core::array::from_fn(|i| {
+            1e-6 * (1.0 + (i * j) as f64 + (i + j) as f64 * 0.3) + if i == j { 1e-4 } else { 0.0 }
+        })
+    });
+    assert_eq!(
+        covariance::propagate(&a, &p, &q, true),
+        covariance::propagate(&a, &p, &q, false)
+    );
+    let k = filter::gain(&p, &m.r, [true, false, true, true]).unwrap();
+    assert_eq!(
+        filter::joseph(&p, &k, &m.r, true),
+        filter::joseph(&p, &k, &m.r, false)
+    );
+    // an A_d without them takes the dense path
+    let mut dense = m;
+    dense.a_d[(4, 0)] = 1e-9;
+    assert!(!covariance::Zeros::of(&dense.a_d.data.0, &dense.r).a);
+}
