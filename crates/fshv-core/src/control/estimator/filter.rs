@@ -136,8 +136,10 @@ pub(super) fn innovations<T: Real>(
 /// ([`Zeros::r`](super::covariance::Zeros::r)).
 ///
 /// H = [I₄ 0] picks rows, so the congruence needs no 6×6 product: M = (I − K H) P =
-/// P − K P₀:₄,: and M (I − K H)ᵀ = M − M:,₀:₄ Kᵀ; the two terms are summed as Joseph's
-/// (a congruence plus K R Kᵀ).
+/// P − K P₀:₄,: and M (I − K H)ᵀ = M − M:,₀:₄ Kᵀ. Its two products by Kᵀ are taken as
+/// one, M − (M:,₀:₄ − K R) Kᵀ: an identity for any K, not the optimal one only, so it is
+/// still the Joseph form (P⁺'s error stays second order in K's), with a quarter fewer
+/// operations.
 #[inline(always)]
 pub(super) fn joseph<T: Real>(
     p: &Cols<T, 6>,
@@ -187,31 +189,36 @@ fn joseph_in<T: Real, const R_DIAGONAL: bool>(
             axpy(krc, &k[d], r[(d, c)]);
         }
     }
+    // (I − K H) P (I − K H)ᵀ + K R Kᵀ = M − M:,₀:₄ Kᵀ + K R Kᵀ = M − (M:,₀:₄ − K R) Kᵀ
+    let mut e = [[T::zero(); 6]; 4];
+    for (c, ec) in e.iter_mut().enumerate() {
+        for i in 0..6 {
+            ec[i] = m[c][i] - kr[c][i];
+        }
+    }
     // column j, rows 0..=j (rows 0..4 for j < 4, all for j = 4, 5)
     #[inline(always)]
     fn column<T: Real, const N: usize>(
         m: &Cols<T, 6>,
         k: &Cols<T, 4>,
-        kr: &Cols<T, 4>,
+        e: &Cols<T, 4>,
         j: usize,
     ) -> [T; 6] {
         let top = |c: &[T; 6]| -> [T; N] { *c.first_chunk().unwrap() };
-        let (mut congruence, mut krk) = (top(&m[j]), [T::zero(); N]);
+        let mut v = top(&m[j]);
         for c in 0..4 {
-            axpy(&mut congruence, &top(&m[c]), -k[c][j]);
-            axpy(&mut krk, &top(&kr[c]), k[c][j]);
+            axpy(&mut v, &top(&e[c]), -k[c][j]);
         }
-        axpy(&mut congruence, &krk, T::one());
         let mut col = m[j];
-        *head::<T, N>(&mut col) = congruence;
+        *head::<T, N>(&mut col) = v;
         col
     }
     let mut out = [[T::zero(); 6]; 6];
     for (j, outj) in out.iter_mut().enumerate() {
         *outj = if j < 4 {
-            column::<T, 4>(&m, k, &kr, j)
+            column::<T, 4>(&m, k, &e, j)
         } else {
-            column::<T, 6>(&m, k, &kr, j)
+            column::<T, 6>(&m, k, &e, j)
         };
     }
     symmetric_from_upper(&out)
