@@ -428,14 +428,10 @@ REJECTED = ("rejected_roll", "rejected_yaw", "rejected_roll_rate", "rejected_yaw
 
 
 def _span(values: List[float], percent: bool) -> str:
-    """Factors ``2–2.3×`` or changes ``by −15 % to +9 %`` (one value if they round alike)."""
+    """Factors ``2–2.3×`` or changes ``by −15 % to +9 %`` (one if they round alike; ±0.5 % or less: ±0.2 %)."""
 
     def form(v: float) -> str:
-        if not percent:
-            return f"{v:.2g}"
-        # a change below 0.5 % in size is not "−0 %": one decimal then
-        text = f"{v:+.0f}" if abs(v) >= 0.5 or v == 0 else f"{v:+.1f}"
-        return f"{text} %"
+        return f"{v:.2g}" if not percent else f"{v:+.{int(0 < abs(v) <= 0.5)}f} %"
 
     lo, hi = (form(v).replace("-", "−") for v in (min(values), max(values)))
     if percent:
