@@ -1,5 +1,5 @@
 //! The correction of MODEL.md §17 with §18's gate, on column arrays
-//! ([`Cols`](super::covariance::Cols)).
+//! ([`Cols`]).
 //!
 //! A channel left out of 𝒦 is made inert instead of removed: its row and column of
 //! S = H P⁻ Hᵀ + R become those of the identity and its column of P⁻Hᵀ and its

@@ -38,6 +38,8 @@
 //! given constants ([`EstimatorMatrices`]; [`SlowEstimator::from_slices`] from row-major
 //! slices). With `std`, [`SlowEstimator::new`] computes them ([`EstimatorMatrices::compute`]:
 //! analytic A_c, nalgebra's Padé matrix exponential, the DARE by doubling) in `f64`.
+//! With `std` on x86-64, a CPU with AVX runs the tick's AVX build, chosen at construction:
+//! the same operations in the same order on wider registers, so the same bits.
 mod covariance;
 #[cfg(feature = "std")]
 mod design;
