@@ -14,8 +14,10 @@
 //! tick, so that the returned estimate is one RK4 prediction ahead of the kept one, built
 //! as firmware builds it (`from_matrices` with `EstimatorMatrices::TYPICAL`): on the
 //! sweep, whose innovations the gate mostly refuses (the full recursion: gain, Joseph
-//! form, A P Aᵀ + Q), and on quiet measurements the model explains (the steady-state
-//! correction a run spends most of its ticks in).
+//! form, A P Aᵀ + Q), on quiet measurements the model explains (the steady-state
+//! correction), and on the same quiet measurements with the yaw-rate gyro dropped out once
+//! every 64 ticks (`recovering`: every channel kept but P⁻ off P∞, the full recursion a
+//! run with the typical sensors spends most of its ticks in after its false rejections).
 use criterion::{criterion_group, criterion_main, Criterion};
 use fshv_core::control::{
     Dob, EstimatorMatrices, EstimatorParams, FastParams, Gains, Reference, ReferenceModel, Rise,
@@ -191,6 +193,36 @@ fn bench<T: Real>(cr: &mut Criterion, name: &str) {
         b.iter(|| {
             let i = next();
             let out = est.correct_and_predict(black_box(&quiet[i]));
+            black_box(est.advance(black_box(&zero)).is_ok());
+            black_box(out)
+        })
+    });
+    // What a run with the typical sensors spends most of its ticks on (issue 23: 75 %):
+    // every channel kept, but P⁻ off P∞ after a sample left out, so the gain, the Joseph
+    // form and A P Aᵀ + Q run until P⁻ is back (≈ 340 ticks); here the yaw-rate gyro
+    // drops out once every 64 ticks (never on the first, which the filter starts from), so
+    // the filter never gets back to the steady one.
+    let recovering: Vec<VesselMeasurement<T>> = quiet
+        .iter()
+        .enumerate()
+        .map(|(i, q)| VesselMeasurement {
+            yaw_rate: if i % 64 == 63 {
+                c(f64::NAN)
+            } else {
+                q.yaw_rate
+            },
+            ..*q
+        })
+        .collect();
+    let mut est = new_estimator();
+    for q in &recovering {
+        est.correct_and_predict(q).unwrap();
+        est.advance(&zero).unwrap();
+    }
+    group.bench_function("SlowEstimator::tick (d = 1, recovering)", |b| {
+        b.iter(|| {
+            let i = next();
+            let out = est.correct_and_predict(black_box(&recovering[i]));
             black_box(est.advance(black_box(&zero)).is_ok());
             black_box(out)
         })
