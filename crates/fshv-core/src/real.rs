@@ -51,16 +51,30 @@ pub fn whole_periods(x: f64, dt: f64) -> usize {
     }
 }
 
+/// Whether the running CPU reports x86 feature `$f` (std's run-time detection; false
+/// without std or off x86-64).
+macro_rules! detected {
+    ($f:tt) => {{
+        #[cfg(all(feature = "std", target_arch = "x86_64"))]
+        {
+            std::arch::is_x86_feature_detected!($f)
+        }
+        #[cfg(not(all(feature = "std", target_arch = "x86_64")))]
+        {
+            false
+        }
+    }};
+}
+
+/// Whether the running CPU has AVX (the estimator's tick then runs its AVX build).
+pub(crate) fn has_avx() -> bool {
+    detected!("avx")
+}
+
 /// Whether the running CPU has AVX2 (the wave sums and the sensors' normals then use
-/// their AVX2 builds, which give the portable builds' bits: no fused multiply-add).
-#[cfg(feature = "std")] // runtime detection is std's
+/// their AVX2 builds). Every such build gives the portable build's bits: the same IEEE
+/// operations in the same order, no fused multiply-add.
+#[cfg(feature = "std")] // the wave sums and the sensors are std's
 pub(crate) fn has_avx2() -> bool {
-    #[cfg(target_arch = "x86_64")]
-    {
-        std::arch::is_x86_feature_detected!("avx2")
-    }
-    #[cfg(not(target_arch = "x86_64"))]
-    {
-        false
-    }
+    detected!("avx2")
 }

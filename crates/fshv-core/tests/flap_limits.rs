@@ -294,5 +294,6 @@ fn the_projection_is_bitwise_the_one_as_written_and_acts_only_where_it_may() {
             }
         }
     }
-    assert!(n > 10_000);
+    // every limit against every (δ, δ̇) pair of the values: none skipped
+    assert_eq!(n, limits.len() * vals.len() * vals.len());
 }

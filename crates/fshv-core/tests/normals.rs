@@ -10,6 +10,8 @@
 //! debug profile, and scripts/test.sh runs it in release
 //! (`cargo test -p fshv-core --release --test normals`).
 #![cfg(feature = "std")]
+mod common;
+use common::correlation;
 use fshv_core::plant::sensors::{SensorSpec, Sensors};
 
 const N: usize = 10_000_000;
@@ -38,23 +40,6 @@ fn draws(seed: u64, ticks: usize) -> (Vec<f64>, Vec<f64>) {
 /// lower tail).
 fn phi(x: f64) -> f64 {
     0.5 * libm::erfc(-x / core::f64::consts::SQRT_2)
-}
-
-fn correlation(a: &[f64], b: &[f64]) -> f64 {
-    let n = a.len().min(b.len());
-    let (a, b) = (&a[..n], &b[..n]);
-    let (ma, mb) = (
-        a.iter().sum::<f64>() / n as f64,
-        b.iter().sum::<f64>() / n as f64,
-    );
-    let (mut sab, mut saa, mut sbb) = (0.0, 0.0, 0.0);
-    for (x, y) in a.iter().zip(b) {
-        let (dx, dy) = (x - ma, y - mb);
-        sab += dx * dy;
-        saa += dx * dx;
-        sbb += dy * dy;
-    }
-    sab / (saa * sbb).sqrt()
 }
 
 #[test]

@@ -1,6 +1,8 @@
 //! MODEL.md §13's sensor model (`fshv_core::plant::sensors`): statistics of the noise, the
 //! quantisation grid, delays as exact shifts, the noise streams and their independence.
 #![cfg(feature = "std")]
+mod common;
+use common::correlation;
 use fshv_core::plant::sensors::{
     SensorSpec, Sensors, CHANNELS, FAST_STREAM, MAX_DELAY, N_SLOW, SLOW_STREAM,
 };
@@ -223,19 +225,6 @@ fn the_streams_are_the_documented_ones() {
         assert_eq!(y[0], 0.0);
         assert_close(&y[1..], &want[4 * k + 1..4 * k + 4]);
     }
-}
-
-/// Pearson's correlation of two equally long series.
-fn correlation(a: &[f64], b: &[f64]) -> f64 {
-    let n = a.len() as f64;
-    let (ma, mb) = (a.iter().sum::<f64>() / n, b.iter().sum::<f64>() / n);
-    let (mut sab, mut saa, mut sbb) = (0.0, 0.0, 0.0);
-    for (x, y) in a.iter().zip(b) {
-        sab += (x - ma) * (y - mb);
-        saa += (x - ma) * (x - ma);
-        sbb += (y - mb) * (y - mb);
-    }
-    sab / (saa * sbb).sqrt()
 }
 
 #[test]

@@ -159,10 +159,16 @@ def _plant_config(sim: Simulator, what: str) -> Dict[str, Any]:
     cfg = sim.config()
     if cfg.get("estimator") is not None:
         cfg["estimator"] = None
-        if what not in _ESTIMATOR_WARNED:
-            _ESTIMATOR_WARNED.add(what)
-            warnings.warn(_ESTIMATOR_IGNORED.format(what=what), UserWarning, stacklevel=3)
+        _warn_once(what, _ESTIMATOR_IGNORED.format(what=what), stacklevel=4)
     return cfg
+
+
+def _warn_once(what: str, message: str, stacklevel: int) -> None:
+    """``message`` as a UserWarning, once per process per ``what`` (explicitly once,
+    whatever the warning filters)."""
+    if what not in _ESTIMATOR_WARNED:
+        _ESTIMATOR_WARNED.add(what)
+        warnings.warn(message, UserWarning, stacklevel=stacklevel)
 
 
 def _sea_arg(sea: Optional[Sea]) -> Any:
@@ -404,14 +410,13 @@ def run_client(
     """
 
     host, port = address
-    if simulator.estimator is not None and "HIL client" not in _ESTIMATOR_WARNED:
-        _ESTIMATOR_WARNED.add("HIL client")
-        warnings.warn(
+    if simulator.estimator is not None:
+        _warn_once(
+            "HIL client",
             "run_client flies the simulator's controllers on the measurements without its "
             "estimator (the Rust HIL client has none; examples/firmware_loop.rs --hil runs "
             "the estimator as firmware does)",
-            UserWarning,
-            stacklevel=2,
+            stacklevel=3,
         )
     return _core.hil_client(host, port, simulator.config(), course_rad(course_deg), rate, timeout)
 

@@ -169,8 +169,14 @@ impl<T: Real> LimitBounds<T> {
     /// m ≤ |δ| < ∞ and gives sign(δ) m; there a rate of δ's sign (not ±0, not NaN) is
     /// zeroed. The clamp keeps δ̇'s sign (and leaves ±0 and NaN as they are), so whether
     /// the rate points into the stop is read off the unclamped δ̇.
+    /// Called alone, where [`may_act`](Self::may_act) is true (the simulator's substep
+    /// checks that itself, with its own shortcut for a plant without limits).
     #[inline(always)]
-    fn project_acting(&self, delta: &mut Vector2<T>, delta_rate: &mut Vector2<T>) -> Projection {
+    pub(crate) fn project_acting(
+        &self,
+        delta: &mut Vector2<T>,
+        delta_rate: &mut Vector2<T>,
+    ) -> Projection {
         let (zero, inf) = (T::zero(), T::one() / T::zero());
         let mut out = Projection::default();
         for i in 0..2 {

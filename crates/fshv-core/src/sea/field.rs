@@ -19,18 +19,6 @@ const LANES: usize = 4;
 /// order of any sum.
 const CHUNK: usize = 16;
 
-/// Whether the running CPU has AVX2 (the wave sums then use their AVX2 build).
-fn has_avx2() -> bool {
-    #[cfg(target_arch = "x86_64")]
-    {
-        std::arch::is_x86_feature_detected!("avx2")
-    }
-    #[cfg(not(target_arch = "x86_64"))]
-    {
-        false
-    }
-}
-
 /// Components prepared for fast evaluation of the wave incidences at the vessel
 /// (per-component constants hoisted out of the time loop, structure of arrays padded to
 /// a multiple of the SIMD block width with inert components of zero gain).
@@ -60,7 +48,7 @@ impl WaveField {
         let mut f = WaveField {
             n,
             b: *plant.b(),
-            avx2: has_avx2(),
+            avx2: crate::real::has_avx2(),
             ..Default::default()
         };
         for j in 0..n {

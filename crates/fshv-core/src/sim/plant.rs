@@ -189,8 +189,10 @@ impl<'a> Plant<'a> {
         // MODEL.md §12: the stops and rate limits act on the state every later use sees
         // (the next substep, δ at t_k + T_s/2 and t_k + T_s for the vessel, the logs).
         // Where no limit acts (most substeps), nothing but the max |δ̇| to record.
+        // `limited` first: without limits the check itself is skipped (13 instructions a
+        // substep of every ideal run), though no +∞ bound could act
         if self.limited && self.limits.may_act(&z1, &z2) {
-            let p = self.limits.project(&mut z1, &mut z2);
+            let p = self.limits.project_acting(&mut z1, &mut z2);
             self.counters.record_projection(&p);
         }
         self.counters.record_unlimited(&z2);

@@ -155,7 +155,7 @@ impl<T: Real> SlowEstimator<T> {
             steady: fixed_point,
             fixed_point,
             zeros,
-            avx: tick::has_avx(),
+            avx: crate::real::has_avx(),
             steady_gain,
             p_post_inf: Matrix6::from_data(ArrayStorage(p_post_inf)),
             steady_tol: c::<T>(STEADY_TOL) * m.p_inf.amax(),
@@ -245,7 +245,7 @@ impl<T: Real> SlowEstimator<T> {
     pub fn correct_and_predict(&mut self, y: &VesselMeasurement<T>) -> Result<EstimatorOutput<T>> {
         #[cfg(all(feature = "std", target_arch = "x86_64"))]
         if self.avx {
-            // SAFETY: `avx` is true only if the running CPU reports AVX (`tick::has_avx`).
+            // SAFETY: `avx` is true only if the running CPU reports AVX (`real::has_avx`).
             #[allow(unsafe_code)]
             return unsafe { self.correct_and_predict_avx(y) };
         }
@@ -260,7 +260,7 @@ impl<T: Real> SlowEstimator<T> {
     pub fn advance(&mut self, delta_hat: &Vector2<T>) -> Result<()> {
         #[cfg(all(feature = "std", target_arch = "x86_64"))]
         if self.avx {
-            // SAFETY: `avx` is true only if the running CPU reports AVX (`tick::has_avx`).
+            // SAFETY: `avx` is true only if the running CPU reports AVX (`real::has_avx`).
             #[allow(unsafe_code)]
             return unsafe { self.advance_avx(delta_hat) };
         }

@@ -151,16 +151,3 @@ impl<T: Real> SlowEstimator<T> {
         self.advance_in(delta_hat)
     }
 }
-
-/// Whether the running CPU has AVX: the tick then runs its AVX build, the same
-/// operations in the same order on wider registers (no FMA contraction), so the same bits.
-pub(super) fn has_avx() -> bool {
-    #[cfg(all(feature = "std", target_arch = "x86_64"))]
-    {
-        std::arch::is_x86_feature_detected!("avx")
-    }
-    #[cfg(not(all(feature = "std", target_arch = "x86_64")))]
-    {
-        false
-    }
-}

@@ -12,7 +12,7 @@ fn the_avx2_build_gives_bitwise_the_portable_results() {
     let fast = WaveField::new(&c, &WaveGeometry::DEFAULT, &plant).unwrap();
     assert_eq!(
         fast.avx2,
-        has_avx2(),
+        crate::real::has_avx2(),
         "the AVX2 build is used exactly when the CPU has AVX2"
     );
     if !fast.avx2 {
