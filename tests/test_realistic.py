@@ -360,28 +360,21 @@ def test_the_estimator_lowers_the_flap_rates_on_the_realistic_plant():
     chatter, so the factors are below the sensors-alone >= 3x of issue 21), they come within
     2.5x of the sensor-free run's (1.3-1.9x), and heading and roll barely move."""
     from fshv.model.presets import SERVO_DISTURBANCE, perturbed_plant
+    from fshv.studies.paper import realistic
 
     pv, ps = perturbed_plant()
-    lim = fshv.FlapLimits.typical()
+    settings = realistic.realistic_settings()
     sea = fshv.Sea(1.5, direction_deg=30.0, n_components=50, seed=1, spreading="cos2")
     for c in CONTROLLERS:
-        base = fshv.Simulator(
-            controller=c,
-            plant_vessel=pv,
-            plant_servo=ps,
-            plant_limits=lim,
-            delta_max=lim.delta_max,
-            u_max=1.0,
-            **TYPICAL_TURN_LIMITS,
-        )
+        # the realistic plant without its sensors and estimator, then with each
+        perfect = {**settings, "sensors": None, "estimator": None}
+        base = fshv.Simulator(controller=c, plant_vessel=pv, plant_servo=ps, **perfect)
+        raw = base.replace(sensors=settings["sensors"])
         m = {}
         for name, sim in (
             ("perfect", base),
-            ("raw", base.replace(sensors=fshv.Sensors.typical())),
-            (
-                "estimated",
-                base.replace(sensors=fshv.Sensors.typical(), estimator=fshv.Estimator.typical()),
-            ),
+            ("raw", raw),
+            ("estimated", raw.replace(estimator=settings["estimator"])),
         ):
             tr = sim.run(60.0, 60.0, sea=sea, servo_disturbance=SERVO_DISTURBANCE, seed=1)
             assert not tr.diverged
@@ -400,4 +393,4 @@ def test_the_estimator_lowers_the_flap_rates_on_the_realistic_plant():
             assert est[k] <= 1.15 * raw[k]
         assert est["held_ticks_slow"] == 0.0
         # the gate's false alarms (no fault injected): about 0.1 % of each channel's samples
-        assert all(est[f"rejected_{ch}"] <= 30 for ch in ("roll", "yaw", "roll_rate", "yaw_rate"))
+        assert all(est[k] <= 30 for k in realistic.REJECTED)
