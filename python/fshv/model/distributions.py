@@ -33,6 +33,28 @@ def _range(name: str, value: Any) -> Tuple[float, float]:
 
 
 _SW = DEFAULTS["swell"]
+#: The constructor arguments of :class:`SeaDistribution` and :class:`Uncertainty`, as
+#: their instances hold them (what ``replace`` copies).
+_SEA_ARGUMENTS = (
+    "hs",
+    "direction_deg",
+    "spectrum",
+    "n_components",
+    "tp",
+    "gamma",
+    "scale_to_hs",
+    "spreading",
+    "swell",
+)
+_UNCERTAINTY_ARGUMENTS = ("vessel", "servo", "servo_disturbance", "distribution", "fields")
+
+
+def _changed(obj: Any, names: Tuple[str, ...], changes: Mapping[str, Any], what: str) -> Dict:
+    """``obj``'s constructor arguments with ``changes`` applied (an unknown name refused)."""
+    unknown = sorted(set(changes) - set(names))
+    if unknown:
+        raise TypeError(f"unknown {what} argument(s): {', '.join(unknown)}")
+    return {**{k: getattr(obj, k) for k in names}, **changes}
 
 
 class SwellDistribution:
@@ -200,6 +222,33 @@ class SeaDistribution:
             d["swell"] = self.swell.to_dict()
         return d
 
+    def replace(self, **changes: Any) -> "SeaDistribution":
+        """A copy with some arguments changed (validated again).
+
+        Parameters
+        ----------
+        **changes
+            Constructor arguments (``hs``, ``direction_deg``, ``spectrum``,
+            ``n_components``, ``tp``, ``gamma``, ``scale_to_hs``, ``spreading``, ``swell``)
+            and their new values.
+
+        Returns
+        -------
+        SeaDistribution
+            The new distribution.
+
+        Raises
+        ------
+        ValueError, TypeError
+            When a value is invalid (named), or a name unknown.
+
+        Examples
+        --------
+        >>> SeaDistribution(hs=(0.5, 2.5)).replace(hs=1.0).hs
+        (1.0, 1.0)
+        """
+        return SeaDistribution(**_changed(self, _SEA_ARGUMENTS, changes, "SeaDistribution"))
+
     def __repr__(self) -> str:
         more = "" if self.spreading is None else f", spreading={self.spreading!r}"
         more += "" if self.swell is None else f", swell={self.swell!r}"
@@ -269,6 +318,32 @@ class Uncertainty:
             "servo_disturbance": self.servo_disturbance,
             "distribution": self.distribution,
         }
+
+    def replace(self, **changes: Any) -> "Uncertainty":
+        """A copy with some arguments changed (validated again).
+
+        Parameters
+        ----------
+        **changes
+            Constructor arguments (``vessel``, ``servo``, ``servo_disturbance``,
+            ``distribution``, ``fields``) and their new values.
+
+        Returns
+        -------
+        Uncertainty
+            The new uncertainty.
+
+        Raises
+        ------
+        ValueError, TypeError
+            When a value is invalid (named), or a name unknown.
+
+        Examples
+        --------
+        >>> Uncertainty().replace(servo=0.0).servo
+        0.0
+        """
+        return Uncertainty(**_changed(self, _UNCERTAINTY_ARGUMENTS, changes, "Uncertainty"))
 
     def __repr__(self) -> str:
         more = f", fields={self.fields!r}" if self.fields else ""
