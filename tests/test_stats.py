@@ -219,6 +219,26 @@ def test_operability_fraction_table_plot_and_errors(tmp_path):
         fshv.operability(RISE, [1.0], [0.0], {"rms_roll_deg": math.nan})
 
 
+def test_operability_takes_the_cells_sea_and_servo_disturbance():
+    """A sea template (a scenario's: spreading, swell) gives every cell its sea but Hs and
+    direction; each cell is the batch of that sea."""
+    from fshv.stats.operability import wave_direction_deg
+
+    crit = {"rms_roll_deg": 1.0}
+    template = fshv.SeaDistribution(
+        n_components=20, spreading="cos2", swell=fshv.SwellDistribution(hs=0.5, tp=11.0)
+    )
+    kw = dict(duration=3.0, seed=4, servo_disturbance=(10.0, -5.0))
+    o = fshv.operability(RISE, [1.0], [90.0], crit, n_runs=3, sea=template, **kw)
+    sea = template.replace(hs=1.0, direction_deg=wave_direction_deg(0.0, 90.0))
+    r = fshv.monte_carlo(3, 0.0, simulator=RISE, sea=sea, progress=False, **kw)
+    got = o.results[(0, 0)].metrics["rms_roll_deg"]
+    np.testing.assert_array_equal(got, r.metrics["rms_roll_deg"])
+    assert o.results[(0, 0)].spec["servo_disturbance"] == (10.0, -5.0)
+    with pytest.raises(ValueError, match="takes n_components from sea"):
+        fshv.operability(RISE, [1.0], [0.0], crit, sea=template, n_components=20)
+
+
 def test_operability_sectors_cover_the_circle_once():
     from fshv.stats.operability import _edges
 

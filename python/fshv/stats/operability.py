@@ -148,6 +148,25 @@ def _values(name: str, values: Any, positive: bool) -> Tuple[float, ...]:
     return out
 
 
+def _cell_sea(
+    sea: Optional[SeaDistribution], spectrum: Optional[str], n_components: Optional[int]
+) -> SeaDistribution:
+    """The sea every cell takes, its Hs and direction aside."""
+    given = {
+        k: v for k, v in (("spectrum", spectrum), ("n_components", n_components)) if v is not None
+    }
+    if sea is None:
+        return SeaDistribution(**given)
+    if not isinstance(sea, SeaDistribution):
+        raise TypeError(f"sea must be a fshv.SeaDistribution or None, got {type(sea).__name__}")
+    if given:
+        raise ValueError(
+            f"operability takes {' and '.join(given)} from sea when it is given: "
+            "set them there (sea.replace(...))"
+        )
+    return sea
+
+
 def operability(
     simulator: Simulator,
     hs: Sequence[float],
@@ -161,9 +180,11 @@ def operability(
     workers: Optional[int] = None,
     executor: Any = None,
     uncertainty: Optional[Uncertainty] = None,
-    spectrum: str = "ittc",
-    n_components: int = 50,
+    spectrum: Optional[str] = None,
+    n_components: Optional[int] = None,
     progress: bool = False,
+    sea: Optional[SeaDistribution] = None,
+    servo_disturbance: Any = None,
 ) -> Operability:
     """The fraction of runs meeting every criterion in seas of each Hs at each heading.
 
@@ -192,11 +213,17 @@ def operability(
     uncertainty : Uncertainty, optional
         Drawn plants.
     spectrum : {"ittc", "jonswap"}, optional
-        The sea spectrum.
+        The sea spectrum (default ``SeaDistribution()``'s, ITTC).
     n_components : int, optional
-        Wave components per run.
+        Wave components per run (default ``SeaDistribution()``'s, 50).
     progress : bool, optional
         A progress bar over the cells.
+    sea : SeaDistribution, optional
+        The cells' sea but for its Hs and direction, which each cell sets: its spectrum,
+        components, spreading and swell (e.g. a :class:`~fshv.Scenario`'s ``sea``); not
+        with ``spectrum`` or ``n_components``, which it holds.
+    servo_disturbance : pair of float or dict, optional
+        The servo disturbance d2 of every run, as in :func:`~fshv.monte_carlo`.
 
     Returns
     -------
@@ -206,11 +233,13 @@ def operability(
     Raises
     ------
     ValueError
-        Empty or non-finite ``hs``/``wave_heading_deg``, negative Hs, no criteria, or a
-        criterion naming an unknown metric.
+        Empty or non-finite ``hs``/``wave_heading_deg``, negative Hs, no criteria, a
+        criterion naming an unknown metric, or ``sea`` with ``spectrum`` or
+        ``n_components``.
     """
     if not isinstance(simulator, Simulator):
         raise TypeError(f"simulator must be a fshv.Simulator, got {type(simulator).__name__}")
+    template = _cell_sea(sea, spectrum, n_components)
     hs_v = _values("hs", hs, positive=True)
     head_v = _values("wave_heading_deg", wave_heading_deg, positive=False)
     crit = {str(k): float(v) for k, v in dict(criteria).items()}
@@ -235,18 +264,13 @@ def operability(
     try:
         for i, h in enumerate(hs_v):
             for j, beta in enumerate(head_v):
-                sea = SeaDistribution(
-                    hs=h,
-                    direction_deg=wave_direction_deg(course_deg, beta),
-                    spectrum=spectrum,
-                    n_components=n_components,
-                )
                 r = monte_carlo(
                     n_runs,
                     course_deg,
                     duration,
-                    sea=sea,
+                    sea=template.replace(hs=h, direction_deg=wave_direction_deg(course_deg, beta)),
                     uncertainty=uncertainty,
+                    servo_disturbance=servo_disturbance,
                     simulator=simulator,
                     seed=seed,
                     workers=workers,
