@@ -304,6 +304,29 @@ def test_fair_study_tunes_both_alike_and_compares_on_fresh_draws():
     assert "tuned rise_dob against tuned state_feedback" in s.report()
 
 
+def test_fair_study_runs_both_controllers_in_the_loop_it_is_given():
+    """A shared closed loop (a scenario's plant, sensors, limits) and servo disturbance
+    reach every tuning and the comparison; only controller and gains change."""
+    from fshv.studies.fair import default_draws, fair_study
+
+    base = fshv.Simulator(sensors=fshv.Sensors.typical(), plant_limits=fshv.FlapLimits.typical())
+    s = fair_study(
+        n_runs=2,
+        trials=1,
+        duration=1.0,
+        compare_runs=2,
+        simulator=base,
+        servo_disturbance=(10.0, -5.0),
+    )
+    for ctl, r in s.tuned.items():
+        assert r.simulator == base.replace(controller=ctl)
+        assert r.tuning.result.spec["servo_disturbance"] == (10.0, -5.0)
+        assert r.tuning.result.sea == default_draws()["sea"]
+    c = s.comparison
+    assert c.a.simulator == base.replace(gains=s.tuned["rise_dob"].gains)
+    assert c.b.simulator.sensors == base.sensors and c.b.spec["servo_disturbance"] == (10.0, -5.0)
+
+
 def test_paper_claims_over_seeds():
     from fshv.studies.fair import NOT_MEASURED, paper_claims
     from fshv.studies.paper import CLAIMS

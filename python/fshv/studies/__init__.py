@@ -4,6 +4,6 @@ tunes both controllers with the same budget and compares them on fresh draws.
 """
 
 from . import paper
-from .fair import EVEN_GAINS, FairStudy, NoFeasibleGains, fair_study
+from .fair import EVEN_GAINS, FairStudy, NoFeasibleGains, default_draws, fair_study
 
-__all__ = ["paper", "fair_study", "FairStudy", "NoFeasibleGains", "EVEN_GAINS"]
+__all__ = ["paper", "fair_study", "FairStudy", "NoFeasibleGains", "EVEN_GAINS", "default_draws"]

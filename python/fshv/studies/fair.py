@@ -33,6 +33,19 @@ EVEN_GAINS: Dict[str, tuple] = {
 }
 
 
+def default_draws() -> Dict[str, Any]:
+    """What :func:`fair_study` draws when it is not told: Hs uniform on 0.5–2.5 m from
+    every direction (the default :class:`~fshv.SeaDistribution` otherwise), and the
+    default :class:`~fshv.Uncertainty`.
+
+    Returns
+    -------
+    dict
+        ``{"sea": SeaDistribution, "uncertainty": Uncertainty}``.
+    """
+    return {"sea": SeaDistribution(hs=(0.5, 2.5)), "uncertainty": Uncertainty()}
+
+
 class NoFeasibleGains(ValueError):
     """A controller's tuning found no gains that meet the constraints (a ValueError, as
     before it had a type of its own)."""
@@ -77,6 +90,8 @@ def fair_study(
     workers: Optional[int] = None,
     executor: Any = None,
     progress: bool = False,
+    simulator: Optional[Simulator] = None,
+    servo_disturbance: Any = None,
 ) -> FairStudy:
     """Tunes both controllers alike, then compares the tuned pair on fresh draws.
 
@@ -87,8 +102,8 @@ def fair_study(
     course_deg, duration : float, optional
         The manoeuvre, deg and s.
     sea, uncertainty : SeaDistribution, Uncertainty, optional
-        Default: Hs uniform on 0.5–2.5 m from every direction, and the default
-        :class:`~fshv.Uncertainty`.
+        Default: :func:`default_draws`, Hs uniform on 0.5–2.5 m from every direction and
+        the default :class:`~fshv.Uncertainty`.
     objective, constraints
         As in :func:`fshv.tune` (the same for both).
     gains : dict, optional
@@ -101,6 +116,13 @@ def fair_study(
         The comparison's draws (default ``seed + 1``), never the tuning's.
     workers, executor, progress
         As in :func:`fshv.tune`.
+    simulator : Simulator, optional
+        The closed loop both controllers share (plant, sensors, estimator, limits,
+        sampling; e.g. a :class:`~fshv.Scenario`'s): each controller's is
+        ``simulator.replace(controller=...)``, with its tuned gains for the comparison
+        (default ``Simulator()``).
+    servo_disturbance : pair of float or dict, optional
+        The servo disturbance d2 of every run, as in :func:`fshv.tune`.
 
     Returns
     -------
@@ -121,14 +143,18 @@ def fair_study(
         # optuna seeds its sampler with the tuning's seed (0 ... 2**32 - 1)
         if isinstance(v, bool) or not isinstance(v, int) or not 0 <= v < 2**32:
             raise ValueError(f"invalid {name} = {v!r}: must be an integer in 0 ... 2**32 - 1")
-    sea = SeaDistribution(hs=(0.5, 2.5)) if sea is None else sea
-    uncertainty = Uncertainty() if uncertainty is None else uncertainty
+    default = default_draws()
+    sea = default["sea"] if sea is None else sea
+    uncertainty = default["uncertainty"] if uncertainty is None else uncertainty
+    base = Simulator() if simulator is None else simulator
+    if not isinstance(base, Simulator):
+        raise TypeError(f"simulator must be a fshv.Simulator, got {type(base).__name__}")
     tuned: Dict[str, TuneResult] = {}
     timings: Dict[str, float] = {}
     for ctl in ("rise_dob", "state_feedback"):
         t0 = time.perf_counter()
         tuned[ctl] = tune(
-            Simulator(controller=ctl),
+            base.replace(controller=ctl),
             n_runs,
             course_deg,
             duration,
@@ -143,6 +169,7 @@ def fair_study(
             executor=executor,
             gains=None if gains is None else gains.get(ctl),
             progress=progress,
+            servo_disturbance=servo_disturbance,
         )
         timings[ctl] = time.perf_counter() - t0
         if tuned[ctl].gains is None:
@@ -150,7 +177,9 @@ def fair_study(
                 f"no feasible gains for {ctl}: relax the constraints or widen the bounds"
             )
     t0 = time.perf_counter()
-    sims = [Simulator(controller=c, gains=tuned[c].gains) for c in ("rise_dob", "state_feedback")]
+    sims = [
+        base.replace(controller=c, gains=tuned[c].gains) for c in ("rise_dob", "state_feedback")
+    ]
     comparison = compare(
         *sims,
         compare_runs,
@@ -162,6 +191,7 @@ def fair_study(
         workers=workers,
         executor=executor,
         progress=progress,
+        servo_disturbance=servo_disturbance,
     )
     timings["compare"] = time.perf_counter() - t0
     return FairStudy(tuned, comparison, timings)
@@ -171,6 +201,7 @@ __all__ = [
     "fair_study",
     "FairStudy",
     "NoFeasibleGains",
+    "default_draws",
     "paper_claims",
     "judge_claims",
     "NOT_MEASURED",
