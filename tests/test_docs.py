@@ -64,7 +64,8 @@ def test_the_namespaces_are_the_packages_own():
     # the generator's discovery finds
     import importlib
 
-    for sub in ("model", "simulator", "batch", "stats", "tuning", "analysis", "studies", "hil"):
+    subs = ("model", "simulator", "batch", "scenario", "stats", "tuning", "analysis", "studies")
+    for sub in (*subs, "hil"):
         module = importlib.import_module(f"fshv.{sub}")
         assert spaces[f"fshv.{sub}"] == [n for n in module.__all__ if not n.startswith("_")], sub
 

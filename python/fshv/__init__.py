@@ -5,8 +5,8 @@ vessel, the second-order flap servo, the RISE slow loop, the disturbance-observe
 loop, the standard singular-perturbation baseline, and equal-energy irregular seas. The
 engine is Rust (``fshv._core``); this package adds parameter objects, batches,
 statistics, tuning, studies, plots and a CLI, in subpackages by domain:
-:mod:`fshv.model`, :mod:`fshv.simulator`, :mod:`fshv.batch`, :mod:`fshv.stats`,
-:mod:`fshv.tuning`, :mod:`fshv.analysis`, :mod:`fshv.studies`, :mod:`fshv.hil` and
+:mod:`fshv.model`, :mod:`fshv.simulator`, :mod:`fshv.batch`, :mod:`fshv.scenario`,
+:mod:`fshv.stats`, :mod:`fshv.tuning`, :mod:`fshv.analysis`, :mod:`fshv.studies`, :mod:`fshv.hil` and
 :mod:`fshv.cli`. The names below are the everyday ones; the subpackages hold the rest.
 
 >>> import fshv
@@ -34,6 +34,7 @@ from .model import (
     Vessel,
     WaveGeometry,
 )
+from .scenario import Scenario
 from .simulator import METRIC_NAMES, Estimated, FastLog, Measured, Simulator, Trajectory
 from .stats import Comparison, Operability, compare, operability
 from .tuning import TuneResult, tune
@@ -90,6 +91,7 @@ __all__ = [
     "SeaDistribution",
     "SwellDistribution",
     "Uncertainty",
+    "Scenario",
     "DEFAULTS",
     "__version__",
     "compare",
