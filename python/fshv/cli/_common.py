@@ -10,7 +10,6 @@ import re
 from contextlib import contextmanager
 from typing import Any, Dict, Iterator, Optional
 
-from ..model.distributions import SeaDistribution, Uncertainty
 from ._types import CONTROLLERS, cli_floats, cli_pair, cli_range, controller_spec
 
 #: Old spelling → the flag that replaced it, per command (``fshv COMMAND``): still
@@ -295,20 +294,6 @@ def add_draw_options(p: argparse.ArgumentParser) -> None:
         metavar="REL",
         help="relative uncertainty of the servo's a2, b2 (uniform half-width)",
     )
-
-
-def sea_distribution(a: argparse.Namespace) -> SeaDistribution:
-    """The drawn runs' sea, from ``--hs``, ``--direction`` and :func:`add_draw_options`'s
-    ``--spectrum``, ``--n-components``."""
-    return SeaDistribution(
-        hs=a.hs, direction_deg=a.direction, spectrum=a.spectrum, n_components=a.n_components
-    )
-
-
-def uncertainty(a: argparse.Namespace) -> Uncertainty:
-    """The drawn runs' plant, from :func:`add_draw_options`'s ``--uncertainty`` and
-    ``--servo-uncertainty``."""
-    return Uncertainty(vessel=a.uncertainty, servo=a.servo_uncertainty)
 
 
 def add_servo_bias(p: argparse.ArgumentParser) -> None:

@@ -74,6 +74,7 @@ def main(argv: Optional[List[str]] = None) -> int:
         a = parser().parse_args(argv)
     except SystemExit as e:  # argparse: --help, --version (0) or a parse error (2)
         return e.code if isinstance(e.code, int) else (OK if e.code is None else USAGE)
+    a.given = given_options(argv)
     try:
         # a Ctrl-C that a finalizer swallows is still seen by the batches' loops
         with latched():
@@ -87,6 +88,34 @@ def main(argv: Optional[List[str]] = None) -> int:
         # with a store the message says how many runs are saved and how to resume
         print(f"fshv: {str(e) or 'interrupted'}", file=sys.stderr)
         return INTERRUPTED
+
+
+def _suppress_defaults(p: argparse.ArgumentParser) -> None:
+    for action in p._actions:
+        if isinstance(action, argparse._SubParsersAction):
+            for sub in action.choices.values():
+                _suppress_defaults(sub)
+        else:
+            action.default = argparse.SUPPRESS
+
+
+def given_options(argv: Optional[List[str]] = None) -> frozenset:
+    """The destinations of the options given on the command line (not left at their
+    defaults): the flags that override a ``--scenario``.
+
+    Parameters
+    ----------
+    argv : list of str, optional
+        Arguments that :func:`parser` parses (default ``sys.argv[1:]``).
+
+    Returns
+    -------
+    frozenset of str
+        E.g. ``{"cmd", "hs", "scenario"}`` for ``fshv montecarlo --scenario paper --hs 2``.
+    """
+    p = parser()
+    _suppress_defaults(p)  # a fresh parser whose options have no default: only given ones
+    return frozenset(vars(p.parse_args(argv)))
 
 
 def _prog(a: argparse.Namespace) -> str:

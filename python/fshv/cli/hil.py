@@ -6,8 +6,12 @@ import argparse
 import sys
 from typing import Any, Optional
 
-from ..model.sea import Sea
+from ..scenario import Scenario
 from . import _common as common
+from . import _scenario as scenarios
+
+#: The flags of ``hil`` that set a part of the scenario.
+HIL_FLAGS = ("hs", "direction", "sensors", "command_hold", "servo_bias")
 
 
 def host_port(text: str) -> str:
@@ -85,6 +89,7 @@ def add_parser(sub: Any) -> None:
         metavar="S",
         help="give up without a client after, s (default: wait for one)",
     )
+    scenarios.add_scenario(p)
 
 
 def run(a: argparse.Namespace) -> Optional[int]:
@@ -122,20 +127,19 @@ def hil(a: argparse.Namespace) -> int:
         When an option is invalid (:func:`fshv.cli.main` prints it and returns 2).
     """
     from ..hil.server import PlantServer
-    from ..model.params import Sensors
 
     host, _, port = a.listen.rpartition(":")  # host_port checked it
-    sea = Sea(a.hs, direction_deg=a.direction, n_components=50, seed=a.seed)  # hs 0: calm
+    # without --scenario: the ideal plant, a sea of --hs (0: calm) towards --direction
+    sc, sea = scenarios.single_run(a, Scenario(), HIL_FLAGS, a.seed)
     pace = "realtime" if a.realtime else "free" if a.free else "lockstep"
-    sensors = Sensors.typical() if a.sensors == "typical" else None
     with common.naming(seed="--noise-seed"):  # the server's seed is the sensor noise's
         server = PlantServer(
-            a.controller.replace(sensors=sensors, command_hold=a.command_hold),
+            sc.simulator(a.controller.controller, a.controller.gains),
             a.duration,
             host=host,
             port=int(port),
             sea=sea,
-            servo_disturbance=a.servo_bias,
+            servo_disturbance=sc.servo_disturbance,
             rate=a.rate,
             pace=pace,
             command_timeout=a.command_timeout,

@@ -11,10 +11,15 @@ from typing import Any, Dict, Optional, Sequence
 
 from ..batch.montecarlo import monte_carlo
 from ..batch.store import stored_runs
-from ..model.presets import SERVO_DISTURBANCE, perturbed_plant
-from ..model.sea import Sea
-from ..simulator import METRIC_NAMES, Simulator
+from ..scenario import Scenario
+from ..simulator import METRIC_NAMES
 from . import _common as common
+from . import _scenario as scenarios
+
+#: The flags of ``demo`` and ``montecarlo`` that set a part of the scenario.
+DEMO_FLAGS = ("hs",)
+MONTECARLO_FLAGS = ("hs", "direction", "n_components", "spectrum", "uncertainty")
+MONTECARLO_FLAGS += ("servo_uncertainty", "servo_bias")
 
 
 def add_parsers(sub: Any) -> None:
@@ -39,9 +44,10 @@ def add_parsers(sub: Any) -> None:
         action="store_true",
         help=(
             "also on the realistic plant: typical flap limits, sensors and estimator, cos2 sea, "
-            "turn limits; and that plant without the estimator"
+            "turn limits; and that plant without the estimator (takes no --scenario)"
         ),
     )
+    scenarios.add_scenario(d)
     p = common.add_command(
         sub,
         "montecarlo",
@@ -78,6 +84,7 @@ def add_parsers(sub: Any) -> None:
         help="keep every finished chunk in this Parquet store and resume from it (with "
         "--compare, one store per controller in DIR/CONTROLLER); needs pip install fshv[store]",
     )
+    scenarios.add_scenario(p)
 
 
 def run(a: argparse.Namespace) -> Optional[int]:
@@ -99,7 +106,18 @@ def run(a: argparse.Namespace) -> Optional[int]:
         Invalid options (:func:`fshv.cli.main` prints them and returns 2).
     """
     if a.cmd == "demo":
-        return demo(a.plot, a.course, a.duration, a.hs, a.seed, a.realistic)
+        if a.realistic:
+            for flag in ("scenario", "save_scenario"):
+                if getattr(a, flag) is not None:
+                    raise common.UsageError(
+                        "--realistic compares its own two plants: use --scenario realistic "
+                        "without --realistic for the realistic plant alone",
+                        "--" + flag.replace("_", "-"),
+                    )
+            return demo(a.plot, a.course, a.duration, a.hs, a.seed, True)
+        sc, sea = scenarios.single_run(a, Scenario.builtin("paper"), DEMO_FLAGS, a.seed)
+        chosen = sc if a.scenario is not None else None
+        return demo(a.plot, a.course, a.duration, a.hs, a.seed, scenario=chosen, sea=sea)
     if a.cmd == "montecarlo":
         return montecarlo(a)
     return None
@@ -123,10 +141,14 @@ def demo(
     hs: float = 1.5,
     seed: int = 1,
     realistic: bool = False,
+    *,
+    scenario: Optional[Scenario] = None,
+    sea: Any = None,
 ) -> int:
     """``fshv demo``: both controllers, one turn in waves with the perturbed plant; prints
     their metrics and writes a plot. With ``realistic``, the same on the ideal and the
-    realistic plant (:func:`fshv.studies.paper.realistic.demo_realistic`).
+    realistic plant (:func:`fshv.studies.paper.realistic.demo_realistic`); with
+    ``scenario``, in that scenario (its summary printed).
 
     Parameters
     ----------
@@ -143,6 +165,10 @@ def demo(
     realistic : bool, optional
         Compare the ideal plant with the realistic one (docs/realistic.md), and the
         realistic plant without the estimator with it.
+    scenario : Scenario, optional
+        The set-up (default: the builtin ``paper``, its sea of Hs ``hs``).
+    sea : Sea, optional
+        The run's sea (default ``scenario.single_sea(seed, hs=hs)``).
 
     Returns
     -------
@@ -158,31 +184,40 @@ def demo(
         from ..studies.paper.realistic import demo_realistic
 
         return demo_realistic(out, course, duration, hs, seed)
-    sea = Sea(hs, direction_deg=30.0, n_components=50, seed=seed)
-    pv, ps = perturbed_plant()
-    dist = SERVO_DISTURBANCE
+    sc = Scenario.builtin("paper") if scenario is None else scenario
+    if sea is None:
+        sea = sc.single_sea(seed, hs=None if scenario is not None else hs)
+    dist = sc.servo_disturbance
     trajs = {}
     t0 = time.perf_counter()
     for ctl in ("rise_dob", "state_feedback"):
-        sim = Simulator(controller=ctl, plant_vessel=pv, plant_servo=ps)
-        trajs[ctl] = sim.run(course, duration, sea=sea, servo_disturbance=dist)
+        trajs[ctl] = sc.simulator(ctl).run(course, duration, sea=sea, servo_disturbance=dist)
     elapsed = time.perf_counter() - t0
     keys = [k for k in METRIC_NAMES if k not in ("final_heading_error_deg", "duration_s")] + [
         "diverged"
     ]
-    print(
-        f"fshv demo: {course:g} deg course change, {duration:g} s, Hs = {hs:g} m ITTC sea (50 components),"
-    )
-    print(
-        f"perturbed plant and servo bias d2 = {dist} rad/s^2; two runs in {elapsed * 1e3:.0f} ms\n"
-    )
+    if scenario is None:  # the paper's set-up, as it always said
+        print(
+            f"fshv demo: {course:g} deg course change, {duration:g} s, Hs = {hs:g} m ITTC sea (50 components),"
+        )
+        print(
+            f"perturbed plant and servo bias d2 = {dist} rad/s^2; two runs in {elapsed * 1e3:.0f} ms\n"
+        )
+    else:
+        print(
+            f"fshv demo: {course:g} deg course change, {duration:g} s, scenario {sc.name or '(unnamed)'} "
+            f"(above); two runs in {elapsed * 1e3:.0f} ms\n"
+        )
     print(_table({k: v.metrics() for k, v in trajs.items()}, keys))
     from ..studies.paper.realistic import beats_baseline
 
     r, s = trajs["rise_dob"].metrics(), trajs["state_feedback"].metrics()
     print("\nrise_dob vs state_feedback: " + beats_baseline(r, s))
+    sea_hs = 0.0 if sea is None else sea.hs
     trajs["rise_dob"].plot(
-        out, others=[trajs["state_feedback"]], title=f"{course:g}° course change in Hs = {hs:g} m"
+        out,
+        others=[trajs["state_feedback"]],
+        title=f"{course:g}° course change in Hs = {sea_hs:.3g} m",
     )
     print(f"plot written to {out}")
     return 0
@@ -206,13 +241,21 @@ def montecarlo(a: argparse.Namespace) -> int:
     ValueError, TypeError
         When an option is invalid (:func:`fshv.cli.main` prints it and returns 2).
     """
-    sea, unc = common.sea_distribution(a), common.uncertainty(a)
-    sims = [common.controller_spec(n) for n in common.CONTROLLERS] if a.compare else [a.controller]
-    print(
-        f"fshv montecarlo: {a.runs} runs of a {a.course:g} deg course change, {a.duration:g} s; Hs {a.hs} m, "
-        f"direction {a.direction} deg, {a.n_components} components ({a.spectrum}); plant +-{a.uncertainty:g} "
-        f"(servo +-{a.servo_uncertainty:g}) relative, uniform; seed {a.seed}"
-    )
+    ctls = common.CONTROLLERS if a.compare else [a.controller.controller]
+    sc = scenarios.effective(a, Scenario(), MONTECARLO_FLAGS)
+    if a.scenario is None:
+        print(
+            f"fshv montecarlo: {a.runs} runs of a {a.course:g} deg course change, {a.duration:g} s; Hs {a.hs} m, "
+            f"direction {a.direction} deg, {a.n_components} components ({a.spectrum}); plant +-{a.uncertainty:g} "
+            f"(servo +-{a.servo_uncertainty:g}) relative, uniform; seed {a.seed}"
+        )
+    else:
+        print(
+            f"fshv montecarlo: {a.runs} runs of a {a.course:g} deg course change, {a.duration:g} s, "
+            f"seed {a.seed}, in the scenario above"
+        )
+    gains = None if a.compare else a.controller.gains
+    sims = [sc.simulator(ctl, gains) for ctl in ctls]
     results = []
     for sim in sims:
         ctl = sim.controller
@@ -226,15 +269,13 @@ def montecarlo(a: argparse.Namespace) -> int:
             a.runs,
             a.course,
             a.duration,
-            sea=sea,
-            uncertainty=unc,
             simulator=sim,
             seed=a.seed,
             workers=a.workers,
             chunk_size=a.chunk_size,
             progress=not a.no_progress,
-            servo_disturbance=a.servo_bias,
             store=store,
+            **sc.draws(),
         )
         dt = time.perf_counter() - t0
         ran = len(r) - done

@@ -6,8 +6,15 @@ import argparse
 import time
 from typing import Any, Dict, Optional, Tuple
 
+from ..scenario import Scenario
 from . import _common as common
+from . import _scenario as scenarios
 from ._common import CONTROLLERS, controller_spec
+
+#: The flags of ``compare`` and ``tune`` that set a part of the scenario (``operability``:
+#: not ``--hs``, its grid).
+DRAW_FLAGS = ("hs", "direction", "n_components", "spectrum", "uncertainty", "servo_uncertainty")
+OPERABILITY_FLAGS = ("n_components", "spectrum", "uncertainty", "servo_uncertainty")
 
 __all__ = ["CONTROLLERS", "controller_spec", "add_parsers", "run"]
 
@@ -31,6 +38,7 @@ def _draw_options(p: argparse.ArgumentParser, runs: int, course: float, per: str
     common.add_workers(p)
     common.add_plot(p)
     common.add_no_progress(p)
+    scenarios.add_scenario(p)
 
 
 def _sea_options(p: argparse.ArgumentParser) -> None:
@@ -155,7 +163,8 @@ def run(a: argparse.Namespace) -> Optional[int]:
 def _tune(a: argparse.Namespace) -> int:
     from ..tuning.tune import tune
 
-    sim = a.controller
+    sc = scenarios.effective(a, Scenario(), DRAW_FLAGS)
+    sim = sc.simulator(a.controller.controller, a.controller.gains)
     objective = (
         None if a.objective is None else (a.objective if len(a.objective) > 1 else a.objective[0])
     )
@@ -166,8 +175,7 @@ def _tune(a: argparse.Namespace) -> int:
         a.runs,
         a.course,
         a.duration,
-        sea=common.sea_distribution(a),
-        uncertainty=common.uncertainty(a),
+        **sc.draws(),
         objective=objective,
         constraints=dict(a.constraint),
         trials=a.trials,
@@ -198,15 +206,15 @@ def _compare(a: argparse.Namespace) -> int:
     from ..stats.comparison import compare
 
     metrics = None if a.metrics is None else [m.strip() for m in a.metrics.split(",")]
+    sc = scenarios.effective(a, Scenario(), DRAW_FLAGS)
     t0 = time.perf_counter()
     cmp = compare(
-        a.a,
-        a.b,
+        sc.simulator(a.a.controller, a.a.gains),
+        sc.simulator(a.b.controller, a.b.gains),
         a.runs,
         a.course,
         a.duration,
-        sea=common.sea_distribution(a),
-        uncertainty=common.uncertainty(a),
+        **sc.draws(),
         seed=a.seed,
         workers=a.workers,
         metrics=metrics,
@@ -228,8 +236,9 @@ def _operability(a: argparse.Namespace) -> int:
     from ..stats.operability import operability
 
     criteria: Dict[str, float] = dict(a.criterion) or {"rms_roll_deg": 2.0}
+    sc = scenarios.effective(a, Scenario(), OPERABILITY_FLAGS)
     o = operability(
-        a.controller,
+        sc.simulator(a.controller.controller, a.controller.gains),
         a.hs,
         a.headings,
         criteria,
@@ -238,9 +247,9 @@ def _operability(a: argparse.Namespace) -> int:
         duration=a.duration,
         seed=a.seed,
         workers=a.workers,
-        uncertainty=common.uncertainty(a),
-        spectrum=a.spectrum,
-        n_components=a.n_components,
+        uncertainty=sc.uncertainty,
+        sea=scenarios.sea_of(sc),
+        servo_disturbance=sc.servo_disturbance,
         progress=not a.no_progress,
     )
     crit = ", ".join(f"{k} <= {v:g}" for k, v in criteria.items())

@@ -9,8 +9,10 @@ import sys
 import time
 from typing import Any, Dict, List, Optional
 
+from ..scenario import Scenario
 from ..simulator import METRIC_NAMES
 from . import _common as common
+from . import _scenario as scenarios
 
 #: The tuning objective when ``koyama_cost`` is not a metric yet: p95 rms heading error,
 #: with :data:`FALLBACK_CONSTRAINTS` (heading error alone rewards flap-slamming gains).
@@ -91,9 +93,16 @@ def add_parser(sub: Any) -> None:
     common.add_workers(f)
     common.add_out(f, "fair.md", "the markdown result")
     common.add_no_progress(f)
+    scenarios.add_scenario(f)
 
 
-def fair_markdown(fs: Any, a: argparse.Namespace, objective: Any, constraints: Dict[str, float]):
+def fair_markdown(
+    fs: Any,
+    a: argparse.Namespace,
+    objective: Any,
+    constraints: Dict[str, float],
+    scenario: Optional[Scenario] = None,
+):
     """The study's markdown result.
 
     Parameters
@@ -104,6 +113,8 @@ def fair_markdown(fs: Any, a: argparse.Namespace, objective: Any, constraints: D
         The options (quoted as the command that reproduces it).
     objective, constraints
         As passed to the tunings.
+    scenario : Scenario, optional
+        The ``--scenario`` the study ran in (its summary is quoted).
 
     Returns
     -------
@@ -114,19 +125,26 @@ def fair_markdown(fs: Any, a: argparse.Namespace, objective: Any, constraints: D
 
     obj = objective or "p95:koyama_cost"
     cons = ", ".join(f"{k} ≤ {v:g}" for k, v in constraints.items()) or "none"
+    name = getattr(a, "scenario", None) if scenario is not None else None
     cmd = (
         f"fshv study fair --trials {a.trials} --runs {a.runs} --duration {a.duration:g} "
         f"--course {a.course:g} --compare-runs {a.compare_runs} --seed {a.seed} "
         + ("--even-search " if a.even_search else "")
+        + (f"--scenario {shlex.quote(name)} " if name else "")
         + f"--out {shlex.quote(a.out)}"
+    )
+    drawn = (
+        "Hs 0.5–2.5 m ITTC from every direction, default plant uncertainty"
+        if not name
+        else f"the scenario `{name}` (below)"
     )
     total = sum(fs.timings.values())
     c = fs.comparison
     L: List[str] = ["# Fair verdict: both controllers tuned alike", ""]
     L.append(
         f"Each controller tuned by `fshv.tune` (CMA-ES, {a.trials} trials × {a.runs} runs of "
-        f"{a.duration:g} s, {a.course:g}° turn, Hs 0.5–2.5 m ITTC from every direction, default "
-        f"plant uncertainty, the same draws for both: seed {a.seed}); objective `{obj}`, "
+        f"{a.duration:g} s, {a.course:g}° turn, {drawn}, the same draws for both: "
+        f"seed {a.seed}); objective `{obj}`, "
         f"constraints {cons}, a diverged run makes a trial infeasible; gains searched: "
         + "; ".join(f"{k} {', '.join(r.params or {})}" for k, r in fs.tuned.items())
         + ". The tuned pair is then "
@@ -140,6 +158,8 @@ def fair_markdown(fs: Any, a: argparse.Namespace, objective: Any, constraints: D
         + ")."
     )
     L.append("")
+    if scenario is not None and name:
+        L += ["```", scenario.summary(), "```", ""]
     L.append(
         "| metric | tuned rise_dob | tuned state_feedback | mean diff | 95 % CI | n | verdict |"
     )
@@ -192,9 +212,10 @@ def run(a: argparse.Namespace) -> Optional[int]:
     """
     if a.cmd != "study":
         return None
-    from ..studies.fair import EVEN_GAINS, NoFeasibleGains, fair_study
+    from ..studies.fair import EVEN_GAINS, NoFeasibleGains, default_draws, fair_study
 
     objective, constraints = default_objective()
+    sc = scenarios.effective(a, Scenario(**default_draws()), ())
     t0 = time.perf_counter()
     try:
         fs = fair_study(
@@ -209,11 +230,13 @@ def run(a: argparse.Namespace) -> Optional[int]:
             seed=a.seed,
             workers=a.workers,
             progress=not a.no_progress,
+            simulator=sc.simulator(),
+            **sc.draws(),
         )
     except NoFeasibleGains as e:
         print(f"fshv study fair: {e}", file=sys.stderr)
         return 1
-    text = fair_markdown(fs, a, objective, constraints)
+    text = fair_markdown(fs, a, objective, constraints, sc)
     with open(a.out, "w", encoding="utf-8") as fh:
         fh.write(text)
     print(f"fshv study fair: {time.perf_counter() - t0:.1f} s")
