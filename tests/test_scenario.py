@@ -312,6 +312,18 @@ def test_a_hand_written_file_takes_the_defaults_of_what_it_leaves_out():
     assert sc.replace(plant_limits=None, estimator=None, sea=None) == Scenario()
 
 
+def test_the_docs_example_file_loads():
+    """docs/scenarios.md's hand-written file is a scenario, and what it says it is."""
+    text = (ROOT / "docs" / "scenarios.md").read_text(encoding="utf-8")
+    blocks = re.findall(r"^```toml\n(.*?)^```", text, flags=re.S | re.M)
+    assert len(blocks) == 1
+    sc = Scenario.from_toml(blocks[0], "docs/scenarios.md")
+    assert sc.name == "rough" and sc.sea.spreading == ("cos2s", (2.0, 20.0))
+    assert sc.plant_limits.delta_max == fshv.FlapLimits.typical().delta_max
+    assert sc.sensors.faults["yaw_rate"] == (("dropout", 20.0, 22.0),)
+    assert sc.uncertainty == fshv.Uncertainty() and sc.command_hold == "ramp"
+
+
 def test_summary_says_each_part():
     text = Scenario.builtin("realistic").summary()
     assert text.startswith("scenario realistic: ")
