@@ -8,6 +8,7 @@ import dataclasses
 import math
 import pathlib
 import re
+import sys
 
 import numpy as np
 import pytest
@@ -20,6 +21,11 @@ from fshv.scenario import Scenario, ScenarioError
 from fshv.scenario._keys import PARAMETER_UNITS, VESSEL_UNITS, exact_degrees
 from fshv.studies.paper.cases import Case
 from fshv.studies.paper.realistic import realistic_settings, short_crested
+
+if sys.version_info >= (3, 11):
+    import tomllib
+else:  # pragma: no cover - Python < 3.11
+    import tomli as tomllib
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 
@@ -149,8 +155,6 @@ UNITS += ("_samples",)
 
 
 def test_every_key_with_a_unit_ends_in_it():
-    import tomllib
-
     keys = set(_leaf_keys(tomllib.loads(SCENARIOS["rich"].to_toml())))
     bare = {k for k in keys if not k.rsplit(".", 1)[-1].endswith(UNITS)}
     assert {k.rsplit(".", 1)[-1] for k in bare} <= UNITLESS, sorted(bare)
@@ -334,8 +338,6 @@ def test_summary_says_each_part():
 
 
 def test_the_toml_libraries_are_core_dependencies():
-    import tomllib
-
     deps = tomllib.loads((ROOT / "pyproject.toml").read_text())["project"]["dependencies"]
     assert "tomli>=1.1; python_version < '3.11'" in deps
     assert any(d.startswith("tomli-w") for d in deps)
