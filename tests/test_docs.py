@@ -64,8 +64,10 @@ def test_the_namespaces_are_the_packages_own():
     # the generator's discovery finds
     import importlib
 
-    subs = ("model", "simulator", "batch", "scenario", "stats", "tuning", "analysis", "studies")
-    for sub in (*subs, "hil"):
+    from test_layout import SUBPACKAGES
+
+    # the CLI's modules document themselves in cli.md, not in the API reference
+    for sub in ("simulator", *(s for s in SUBPACKAGES if s != "cli")):
         module = importlib.import_module(f"fshv.{sub}")
         assert spaces[f"fshv.{sub}"] == [n for n in module.__all__ if not n.startswith("_")], sub
 

@@ -20,7 +20,18 @@ import fshv
 from fshv import _compat
 
 PACKAGE = pathlib.Path(fshv.__file__).resolve().parent
-SUBPACKAGES = ("model", "batch", "scenario", "stats", "tuning", "analysis", "studies", "hil", "cli")
+SUBPACKAGES = (
+    "model",
+    "manoeuvres",
+    "batch",
+    "scenario",
+    "stats",
+    "tuning",
+    "analysis",
+    "studies",
+    "hil",
+    "cli",
+)
 OPTIONAL = ("optuna", "control", "pyarrow", "pandas", "dask", "pythonfmu", "fmpy", "matplotlib")
 #: fshv.__all__ of release 0.1.0: user code written against it keeps working.
 ALL_0_1 = [

@@ -21,12 +21,14 @@ from .. import _core
 from .._util.checks import course_rad, plain_values, positive_int
 from .._util.interrupt import latched
 from .._util.progress import Progress
+from ..manoeuvres import Suite
 from ..model.distributions import SERVO_FIELDS, SeaDistribution, SwellDistribution, Uncertainty
 from ..model.distributions import Range as Range  # a public type alias (the CLI uses it)
 from ..model.params import DEFAULTS
 from ..simulator import Simulator
 from . import store as _store
 from .result import MAIN_METRICS, MonteCarloResult
+from .suite import SuiteResult
 
 _BD = DEFAULTS["batch"]
 
@@ -66,8 +68,8 @@ def _check_memory(n_runs: int, duration: float, slow_dt: float, decimate: int) -
 
 def monte_carlo(
     n_runs: int,
-    course_deg: float,
-    duration: float,
+    course_deg: Union[float, Suite],
+    duration: Optional[float] = None,
     *,
     sea: Optional[SeaDistribution] = None,
     uncertainty: Optional[Uncertainty] = None,
@@ -104,10 +106,13 @@ def monte_carlo(
     ----------
     n_runs : int
         Number of runs (≥ 0).
-    course_deg : float
-        Course command of every run, deg (as in :meth:`Simulator.run`).
+    course_deg : float or fshv.manoeuvres.Suite
+        Course command of every run, deg (as in :meth:`Simulator.run`); or a manoeuvre
+        suite, every draw running every item (each item's batch on the same draws; a
+        course-keeping item fixes the relative wave heading), with ``store`` a
+        subdirectory per item.
     duration : float
-        Simulated time per run, s.
+        Simulated time per run, s (with a suite: None, the items have theirs).
     sea : SeaDistribution, optional
         Where each run's sea state is drawn from; None: calm water.
     uncertainty : Uncertainty, optional
@@ -138,8 +143,9 @@ def monte_carlo(
 
     Returns
     -------
-    MonteCarloResult
-        The runs' drawn parameters and metrics, in run order.
+    MonteCarloResult or SuiteResult
+        The runs' drawn parameters and metrics, in run order (a suite: a
+        :class:`~fshv.batch.SuiteResult`, per item and weighted).
 
     Raises
     ------
@@ -162,6 +168,27 @@ def monte_carlo(
         ``store`` every chunk finished before is saved and the message says how many
         runs are and how to resume.
     """
+    run = dict(
+        sea=sea,
+        uncertainty=uncertainty,
+        simulator=simulator,
+        seed=seed,
+        workers=workers,
+        executor=executor,
+        chunk_size=chunk_size,
+        progress=progress,
+        keep=keep,
+        decimate=decimate,
+        servo_disturbance=servo_disturbance,
+    )
+    if isinstance(course_deg, Suite):
+        if duration is not None:
+            raise ValueError(
+                f"duration = {duration!r} with a suite: each manoeuvre has its own (pass None)"
+            )
+        return _suite(n_runs, course_deg, store, run)
+    if duration is None:
+        raise TypeError("monte_carlo needs a duration (s) with a course")
     n_runs = positive_int("n_runs", n_runs, minimum=0)
     if keep not in ("metrics", "trajectories"):
         raise ValueError(f'keep = {keep!r} is unknown: use "metrics" or "trajectories"')
@@ -269,9 +296,32 @@ def monte_carlo(
     )
 
 
+def _suite(n_runs: int, suite: Suite, store: Any, run: Dict[str, Any]) -> SuiteResult:
+    """Every item of ``suite`` on the same ``n_runs`` draws (the seed's), a course-keeping
+    item with its wave direction fixed: the batch draws the direction's uniform whatever
+    the range, so Hs, phases, plant and noise are the draws' own in every item."""
+    sea = run.pop("sea")
+    items = {}
+    for m in suite:
+        direction = m.wave_direction_deg()
+        item_sea = sea if sea is None or direction is None else sea.replace(direction_deg=direction)
+        steps = {"course_steps": m.course_steps} if m.course_steps else {}
+        items[m.name] = monte_carlo(
+            n_runs,
+            m.course_deg,
+            m.duration_s,
+            sea=item_sea,
+            store=None if store is None else os.path.join(os.fspath(store), m.name),
+            **run,
+            **steps,
+        )
+    return SuiteResult(suite, items)
+
+
 __all__ = [
     "monte_carlo",
     "MonteCarloResult",
+    "SuiteResult",
     "SeaDistribution",
     "SwellDistribution",
     "Uncertainty",

@@ -35,12 +35,13 @@ Statistics (all of one pair set, ``d = a − b``):
 from __future__ import annotations
 
 from dataclasses import asdict
-from typing import Any, Dict, List, Optional, Sequence
+from typing import Any, Dict, List, Optional, Sequence, Union
 
 import numpy as np
 
 from .._util.checks import plain_values
 from ..batch.montecarlo import MonteCarloResult, SeaDistribution, Uncertainty, monte_carlo
+from ..manoeuvres import Suite
 from ..simulator import METRIC_NAMES, Simulator
 from .paired import (  # noqa: F401  (the statistics' names stay importable from here)
     BETTER_RULES,
@@ -303,8 +304,8 @@ def compare(
     a: Simulator,
     b: Simulator,
     n_runs: int,
-    course_deg: float,
-    duration: float,
+    course_deg: Union[float, Suite],
+    duration: Optional[float] = None,
     *,
     sea: Optional[SeaDistribution] = None,
     uncertainty: Optional[Uncertainty] = None,
@@ -323,7 +324,8 @@ def compare(
     a, b : Simulator
         The two closed loops (e.g. both controllers, or two gain sets).
     n_runs, course_deg, duration
-        As in :func:`~fshv.monte_carlo`.
+        As in :func:`~fshv.monte_carlo`: a course and a duration, or a manoeuvre suite
+        and None (the pairs are then of the suite's weighted means per draw).
     sea : SeaDistribution, optional
         Drawn seas (None: calm water).
     uncertainty : Uncertainty, optional

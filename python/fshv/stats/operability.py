@@ -17,12 +17,13 @@ seas none (tests/test_stats.py checks beam seas roll more than head seas).
 from __future__ import annotations
 
 import math
-from typing import Any, Dict, Mapping, Optional, Sequence, Tuple
+from typing import Any, Dict, Mapping, Optional, Sequence, Tuple, Union
 
 import numpy as np
 
 from .._util.progress import Progress
 from ..batch.montecarlo import MonteCarloResult, SeaDistribution, Uncertainty, monte_carlo
+from ..manoeuvres import Suite
 from ..simulator import METRIC_NAMES, Simulator
 
 
@@ -102,7 +103,8 @@ class Operability:
         mesh = ax.pcolormesh(th, r, values, vmin=0.0, vmax=1.0, cmap="RdYlGn", shading="flat")
         fig.colorbar(mesh, ax=ax, pad=0.1, label="fraction of runs meeting every criterion")
         crit = ", ".join(f"{k} ≤ {v:g}" for k, v in self.criteria.items())
-        ax.set_title(f"operability, course {self.course_deg:g}°\n{crit}", fontsize=9)
+        task = "suite" if math.isnan(self.course_deg) else f"course {self.course_deg:g}°"
+        ax.set_title(f"operability, {task}\n{crit}", fontsize=9)
         fig.tight_layout()
         if path:
             fig.savefig(path, dpi=110)
@@ -174,8 +176,8 @@ def operability(
     criteria: Mapping[str, float],
     *,
     n_runs: int = 32,
-    course_deg: float = 0.0,
-    duration: float = 60.0,
+    course_deg: Union[float, Suite] = 0.0,
+    duration: Optional[float] = 60.0,
     seed: int = 0,
     workers: Optional[int] = None,
     executor: Any = None,
@@ -202,10 +204,12 @@ def operability(
         (a NaN value or a diverged run fails).
     n_runs : int, optional
         Runs per cell (the same seed in every cell: the same phases and plants).
-    course_deg : float, optional
-        The course command, deg (0: course keeping); β is relative to it.
+    course_deg : float or fshv.manoeuvres.Suite, optional
+        The course command, deg (0: course keeping); β is relative to it. Or a
+        manoeuvre suite: every item of a cell runs with the cell's β relative to the
+        course it ends on, and the criteria apply to the suite's weighted means.
     duration : float, optional
-        Simulated time per run, s.
+        Simulated time per run, s (ignored with a suite: its items have theirs).
     seed : int, optional
         Seeds the draws.
     workers, executor
@@ -254,6 +258,7 @@ def operability(
         raise ValueError(
             f"unknown criterion metric(s) {', '.join(map(repr, unknown))}; known: {', '.join(METRIC_NAMES)}"
         )
+    suite = course_deg if isinstance(course_deg, Suite) else None
     shape = (len(hs_v), len(head_v))
     frac = np.zeros(shape)
     by = {k: np.zeros(shape) for k in crit}
@@ -264,11 +269,17 @@ def operability(
     try:
         for i, h in enumerate(hs_v):
             for j, beta in enumerate(head_v):
+                if suite is not None:
+                    # each item fixes its own direction (β relative to its course)
+                    task, length, direction = suite.with_wave_heading(beta), None, 0.0
+                else:
+                    task, length = course_deg, duration
+                    direction = wave_direction_deg(course_deg, beta)
                 r = monte_carlo(
                     n_runs,
-                    course_deg,
-                    duration,
-                    sea=template.replace(hs=h, direction_deg=wave_direction_deg(course_deg, beta)),
+                    task,
+                    length,
+                    sea=template.replace(hs=h, direction_deg=direction),
                     uncertainty=uncertainty,
                     servo_disturbance=servo_disturbance,
                     simulator=simulator,
@@ -288,7 +299,9 @@ def operability(
                 bar.step(f"Hs {h:g} m, {beta:g}°")
     finally:
         bar.close()
-    return Operability(hs_v, head_v, crit, frac, by, results, float(course_deg))
+    # a suite has no one course: NaN, and the plot says "suite"
+    course = math.nan if suite is not None else float(course_deg)
+    return Operability(hs_v, head_v, crit, frac, by, results, course)
 
 
 __all__ = ["operability", "Operability", "wave_direction_deg"]

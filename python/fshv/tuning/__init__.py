@@ -8,6 +8,8 @@ runs.
 
 from .objectives import (
     INFEASIBLE_VALUE,
+    PARETO_CONSTRAINTS,
+    PARETO_OBJECTIVES,
     STATISTICS,
     Evaluation,
     Statistic,
@@ -33,4 +35,6 @@ __all__ = [
     "FAST_GAINS",
     "INFEASIBLE_VALUE",
     "STATISTICS",
+    "PARETO_OBJECTIVES",
+    "PARETO_CONSTRAINTS",
 ]

@@ -4,11 +4,12 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
-from typing import Any, Callable, Dict, List, Mapping, Optional
+from typing import Any, Callable, Dict, List, Mapping, Optional, Union
 
 import numpy as np
 
 from ..batch.montecarlo import MonteCarloResult, monte_carlo
+from ..manoeuvres import Suite
 from ..model.params import Gains
 from ..simulator import METRIC_NAMES, Simulator
 
@@ -114,25 +115,26 @@ class Statistic:
 
 
 def objective_of(objective: Any) -> List[Any]:
-    """The objective(s) of :func:`tune` as callables of a :class:`~fshv.MonteCarloResult`.
+    """The objective(s) of :func:`tune` as callables of a :class:`~fshv.MonteCarloResult`
+    (or a :class:`~fshv.batch.SuiteResult`: then of the suite's weighted means).
 
     Parameters
     ----------
     objective : str, callable, sequence of them, or None
-        ``"STAT:METRIC"`` (:class:`Statistic`), a callable returning a float, or two of
-        them for a Pareto front. None: ``"p95:koyama_cost"`` when ``koyama_cost`` is a
-        metric of this build.
+        ``"STAT:METRIC"`` (:class:`Statistic`), a callable returning a float, or two or
+        more of them for a Pareto front. None: ``"p95:koyama_cost"`` when ``koyama_cost``
+        is a metric of this build.
 
     Returns
     -------
     list
-        One or two callables, each with a ``name``.
+        One or more callables, each with a ``name``.
 
     Raises
     ------
     ValueError
-        None without ``koyama_cost`` in ``fshv.METRIC_NAMES``, more than two objectives,
-        or an unknown statistic or metric.
+        None without ``koyama_cost`` in ``fshv.METRIC_NAMES``, no objective, the same
+        objective twice, or an unknown statistic or metric.
     """
     if objective is None:
         if "koyama_cost" not in METRIC_NAMES:
@@ -142,8 +144,8 @@ def objective_of(objective: Any) -> List[Any]:
             )
         objective = "p95:koyama_cost"
     items = [objective] if isinstance(objective, str) or callable(objective) else list(objective)
-    if not 1 <= len(items) <= 2:
-        raise ValueError(f"one or two objectives, got {len(items)}")
+    if not items:
+        raise ValueError("objective = []: name at least one")
     out: List[Any] = []
     for o in items:
         if isinstance(o, str):
@@ -152,7 +154,26 @@ def objective_of(objective: Any) -> List[Any]:
             out.append(_Named(o))
         else:
             raise TypeError(f"an objective is a 'STAT:METRIC' string or a callable, got {o!r}")
+    names = [o.name for o in out]
+    twice = sorted({n for n in names if names.count(n) > 1})
+    if twice:
+        raise ValueError(f"objective {twice[0]!r} is given twice")
     return out
+
+
+#: The Pareto tuning's objectives when :func:`tune` is told none with
+#: ``sampler="nsga2"`` (issue 22): heading, roll and flap activity, each the p95 over the
+#: draws (of a suite's weighted mean).
+PARETO_OBJECTIVES = ("p95:rms_heading_error_deg", "p95:rms_roll_deg", "p95:rms_delta_rate_deg_s")
+
+#: The Pareto tuning's constraints (the fair study's): no run diverged (always), at most
+#: 1 % of the substeps at a stop and 5 % at a rate limit, p95 over the draws, each surface.
+PARETO_CONSTRAINTS = {
+    "p95:stop_fraction_r": 0.01,
+    "p95:stop_fraction_a": 0.01,
+    "p95:rate_limit_fraction_r": 0.05,
+    "p95:rate_limit_fraction_a": 0.05,
+}
 
 
 class _Named:
@@ -214,8 +235,8 @@ def evaluate_gains(
     *,
     seed: int,
     n_runs: int,
-    course_deg: float,
-    duration: float,
+    course_deg: Union[float, Suite],
+    duration: Optional[float] = None,
     sea: Any = None,
     uncertainty: Any = None,
     workers: Optional[int] = None,

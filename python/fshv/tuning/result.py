@@ -58,15 +58,22 @@ def _row(trial: Any, names: List[str]) -> Dict[str, Any]:
 
 
 def _pareto(rows: List[Dict[str, Any]]) -> List[Dict[str, Any]]:
-    """The feasible rows no other feasible row dominates (two objectives, minimised)."""
+    """The feasible rows no other feasible row dominates (two or more objectives,
+    minimised), sorted by their objectives."""
     ok = [r for r in rows if r["feasible"]]
+    keys = sorted(
+        (k for k in (ok[0] if ok else {}) if k.startswith("value_")), key=lambda k: int(k[6:])
+    )
+
+    def vec(r: Dict[str, Any]) -> tuple:
+        return tuple(r[k] for k in keys)
 
     def dominates(p: Dict[str, Any], q: Dict[str, Any]) -> bool:
-        a, b = (p["value_0"], p["value_1"]), (q["value_0"], q["value_1"])
+        a, b = vec(p), vec(q)
         return all(x <= y for x, y in zip(a, b)) and a != b
 
     front = [q for q in ok if not any(dominates(p, q) for p in ok)]
-    return sorted(front, key=lambda r: (r["value_0"], r["value_1"]))
+    return sorted(front, key=vec)
 
 
 class TuneResult:
@@ -104,7 +111,7 @@ class TuneResult:
         names = [o.name for o in objectives]
         done = [t for t in study.trials if t.state == optuna.trial.TrialState.COMPLETE]
         rows = [_row(t, names) for t in done]
-        pareto = _pareto(rows) if len(names) == 2 else None
+        pareto = _pareto(rows) if len(names) >= 2 else None
         key = "value" if len(names) == 1 else "value_0"
         feasible = [r for r in (pareto if pareto is not None else rows) if r["feasible"]]
         best = min(feasible, key=lambda r: (r[key], r["trial"])) if feasible else None

@@ -31,12 +31,16 @@ from typing import Any, Dict, Mapping, Optional, Sequence, Tuple, Union
 
 import numpy as np
 
+from .._util.checks import positive_int
 from .._util.progress import Progress
 from ..batch.montecarlo import SeaDistribution, Uncertainty
+from ..manoeuvres import Suite
 from ..model.params import Gains
 from ..simulator import Simulator
 from .objectives import (
     INFEASIBLE_VALUE,
+    PARETO_CONSTRAINTS,
+    PARETO_OBJECTIVES,
     SEPARATION_KEYS,
     STATISTICS,
     Statistic,
@@ -178,8 +182,8 @@ def _new_constraints() -> bool:
 def tune(
     simulator: Simulator,
     n_runs: int,
-    course_deg: float,
-    duration: float,
+    course_deg: Union[float, Suite],
+    duration: Optional[float] = None,
     *,
     sea: Optional[SeaDistribution] = None,
     uncertainty: Optional[Uncertainty] = None,
@@ -195,6 +199,7 @@ def tune(
     resume: Optional[str] = None,
     progress: bool = False,
     servo_disturbance: Any = None,
+    population_size: Optional[int] = None,
 ) -> TuneResult:
     """Tunes ``simulator``'s gains for robust performance over Monte Carlo draws.
 
@@ -203,12 +208,16 @@ def tune(
     simulator : Simulator
         The closed loop whose controller's gains are searched (its other gains stay).
     n_runs, course_deg, duration
-        Each trial's batch, as in :func:`~fshv.monte_carlo`.
+        Each trial's batch, as in :func:`~fshv.monte_carlo`: a course and a duration, or
+        a manoeuvre suite (:mod:`fshv.manoeuvres`) and None, every draw running every
+        item and the objectives and constraints taken of the suite's weighted means.
     sea, uncertainty : SeaDistribution, Uncertainty, optional
         The drawn seas and plants (the same draws in every trial).
-    objective : str, callable or a pair of them, optional
+    objective : str, callable or a list of them, optional
         What to minimise (:func:`objective_of`): default ``"p95:koyama_cost"`` when that
-        metric exists; two objectives need ``sampler="nsga2"`` and give a Pareto front.
+        metric exists, and :data:`PARETO_OBJECTIVES` with ``sampler="nsga2"``; two or more
+        objectives need ``sampler="nsga2"`` (or ``"tpe"``, ``"random"``) and give a Pareto
+        front.
     constraints : dict, optional
         ``{"STAT:METRIC": upper bound}`` (e.g. ``{"p95:max_delta_r_deg": 25.0}``) and
         ``{"separation": lower bound}`` / ``"separation_k1_max"`` (min |fast| / max |slow|
@@ -235,12 +244,16 @@ def tune(
         A progress bar over the trials.
     servo_disturbance : pair of float or dict, optional
         As in :func:`~fshv.monte_carlo`.
+    population_size : int, optional
+        NSGA-II's population (default ``trials // 5`` within 4..50); ``trials`` a
+        multiple of it runs whole generations.
 
     Returns
     -------
     TuneResult
-        ``gains`` (best), ``history``, ``pareto`` (two objectives), the best gains'
-        statistics on the tuning and the fresh draws.
+        ``gains`` (best: the front member lowest in the first objective), ``history``,
+        ``pareto`` (two or more objectives: the feasible non-dominated trials), the best
+        gains' statistics on the tuning and the fresh draws.
 
     Raises
     ------
@@ -256,6 +269,8 @@ def tune(
     if not isinstance(simulator, Simulator):
         raise TypeError(f"simulator must be a fshv.Simulator, got {type(simulator).__name__}")
     space = search_space(simulator.controller, gains)
+    if objective is None and sampler == "nsga2":
+        objective = list(PARETO_OBJECTIVES)
     objectives = objective_of(objective)
     cons = _constraint_specs(constraints)
     if isinstance(trials, bool) or not isinstance(trials, (int, np.integer)) or trials < 1:
@@ -263,8 +278,15 @@ def tune(
     # a statistic of no runs is no objective (np.percentile of nothing raised IndexError)
     if isinstance(n_runs, bool) or not isinstance(n_runs, (int, np.integer)) or n_runs < 1:
         raise ValueError(f"invalid n_runs = {n_runs!r}: must be an integer >= 1")
-    if sampler == "cmaes" and len(objectives) == 2:
-        raise ValueError("two objectives need sampler='nsga2' (CMA-ES takes one)")
+    if sampler == "cmaes" and len(objectives) >= 2:
+        raise ValueError(f"{len(objectives)} objectives need sampler='nsga2' (CMA-ES takes one)")
+    if population_size is not None:
+        if sampler != "nsga2":
+            raise ValueError(
+                f"population_size = {population_size!r} is NSGA-II's: use sampler='nsga2'"
+            )
+        population_size = positive_int("population_size", population_size, minimum=2)
+    suite = isinstance(course_deg, Suite)
     fresh_seed = seed + 1 if fresh_seed is None else fresh_seed
     draws = dict(
         n_runs=n_runs,
@@ -279,20 +301,23 @@ def tune(
     fingerprint = {
         "simulator": simulator.config(),
         "n_runs": n_runs,
-        "course_deg": float(course_deg),
-        "duration": float(duration),
+        "course_deg": course_deg.to_dict() if suite else float(course_deg),
+        "duration": None if suite else float(duration),
         "sea": None if sea is None else sea.to_dict(),
         "uncertainty": None if uncertainty is None else uncertainty.to_dict(),
         "servo_disturbance": servo_disturbance,
         "objective": [o.name for o in objectives],
         "constraints": cons,
         "sampler": sampler,
+        "population_size": population_size,
         "seed": seed,
         "space": space,
     }
     start = _start(simulator.gains, space)
     state = _load_state(resume, fingerprint) if resume and os.path.exists(resume) else None
-    samp = state["sampler"] if state else _make_sampler(optuna, sampler, seed, trials)
+    samp = (
+        state["sampler"] if state else _make_sampler(optuna, sampler, seed, trials, population_size)
+    )
     directions = ["minimize"] * len(objectives)
     verbosity = optuna.logging.get_verbosity()
     optuna.logging.set_verbosity(optuna.logging.WARNING)
@@ -355,7 +380,9 @@ def _constraint_specs(constraints: Optional[Mapping[str, float]]) -> Dict[str, f
     return out
 
 
-def _make_sampler(optuna: Any, name: str, seed: int, trials: int) -> Any:
+def _make_sampler(
+    optuna: Any, name: str, seed: int, trials: int, population: Optional[int] = None
+) -> Any:
     s = optuna.samplers
     if name == "cmaes":
         # starts at the centre of the log bounds (trial 0 is the simulator's gains); a
@@ -368,7 +395,7 @@ def _make_sampler(optuna: Any, name: str, seed: int, trials: int) -> Any:
     # optuna >= 5 takes the constraints from Trial.set_constraint (tune's objective)
     cons = {} if _new_constraints() else {"constraints_func": _constraints_func}
     if name == "nsga2":
-        pop = max(4, min(50, trials // 5))
+        pop = population if population is not None else max(4, min(50, trials // 5))
         return s.NSGAIISampler(population_size=pop, seed=seed, **cons)
     if name == "tpe":
         return s.TPESampler(seed=seed, **cons)
@@ -390,4 +417,6 @@ __all__ = [
     "FAST_GAINS",
     "INFEASIBLE_VALUE",
     "STATISTICS",
+    "PARETO_OBJECTIVES",
+    "PARETO_CONSTRAINTS",
 ]

@@ -1,0 +1,159 @@
+"""The result of a Monte Carlo batch over a manoeuvre suite (:class:`SuiteResult`): one
+:class:`MonteCarloResult` per item on the same draws, and the suite's weighted means.
+
+It has the interface the statistics and the tuner read of a batch (``metrics``,
+``n_diverged``, ``spec``, ``params``, ``run_index``, ``controller``, ``len``), so
+:func:`fshv.compare` pairs two of them and :class:`fshv.tuning.Statistic` scores one, on
+the weighted means.
+"""
+
+from __future__ import annotations
+
+from typing import Any, Dict, List, Optional, Sequence
+
+import numpy as np
+
+from ..manoeuvres import Suite
+from ..simulator import METRIC_NAMES, Trajectory
+from .result import MAIN_METRICS, MonteCarloResult
+
+
+class SuiteResult:
+    """Every draw of a batch run on every item of a suite.
+
+    ``items[name]`` is the item's :class:`MonteCarloResult` (run ``i`` of each item has
+    draw ``i``'s Hs, phases, plant and noise); ``metrics[m]`` the weighted mean of metric
+    ``m`` over the items, per draw (NaN where an item's is, e.g. the settling time of a
+    course-keeping item); ``metrics["diverged"]`` is 1 for a draw on which some item
+    diverged. ``weights[name]`` are the suite's normalised weights.
+
+    Examples
+    --------
+    >>> import fshv
+    >>> from fshv.manoeuvres import Manoeuvre, Suite
+    >>> s = Suite([Manoeuvre("keep", 5.0, wave_heading_deg=90.0), Manoeuvre("turn", 5.0, course_deg=20.0)])
+    >>> r = fshv.monte_carlo(4, s, sea=fshv.SeaDistribution(hs=1.0), progress=False)
+    >>> len(r), r.names
+    (4, ('keep', 'turn'))
+    """
+
+    def __init__(self, suite: Suite, items: Dict[str, MonteCarloResult]) -> None:
+        self.suite = suite
+        self.items = dict(items)
+        self.names = suite.names
+        self.weights = dict(zip(suite.names, suite.weights))
+        first = self.items[self.names[0]]
+        for name, r in self.items.items():
+            if not np.array_equal(r.run_index, first.run_index):
+                raise ValueError(f"item {name!r} holds other runs than {self.names[0]!r}")
+        self.run_index = first.run_index
+        self.simulator = first.simulator
+        self.metrics = self._weighted()
+        # the draw's own parameters: an item that takes the draw's wave direction
+        # (course keeping fixes its own), else the first
+        own = [m.name for m in suite if m.wave_heading_deg is None]
+        self.params = self.items[own[0] if own else self.names[0]].params
+        spec = first.spec
+        self.spec = {
+            "course": suite.to_dict(),
+            "duration": suite.simulated_s,
+            **{k: spec.get(k) for k in ("seed", "sea", "uncertainty", "servo_disturbance")},
+            "items": {n: r.spec for n, r in self.items.items()},
+        }
+
+    def _weighted(self) -> Dict[str, np.ndarray]:
+        out: Dict[str, np.ndarray] = {}
+        for m in METRIC_NAMES:
+            out[m] = sum(
+                w * np.asarray(self.items[n].metrics[m], dtype=float)
+                for n, w in self.weights.items()
+            )
+        div = np.zeros(len(self.run_index), dtype=bool)
+        for r in self.items.values():
+            div |= np.asarray(r.metrics["diverged"]) > 0
+        out["diverged"] = div.astype(float)
+        return out
+
+    def __len__(self) -> int:
+        return len(self.run_index)
+
+    @property
+    def n_diverged(self) -> int:
+        """Draws on which at least one item diverged."""
+        return int(np.sum(self.metrics["diverged"] > 0))
+
+    @property
+    def controller(self) -> str:
+        return self.simulator.controller
+
+    def item(self, name: str) -> MonteCarloResult:
+        """Item ``name``'s batch (KeyError naming the items otherwise)."""
+        if name not in self.items:
+            raise KeyError(f"no item {name!r}; the suite has {', '.join(self.names)}")
+        return self.items[name]
+
+    def replay(self, i: int, item: Optional[str] = None, **run_options: Any) -> Trajectory:
+        """Draw ``i`` of item ``item`` again with full logging (its metrics equal the
+        batch row exactly, as :meth:`MonteCarloResult.replay`).
+
+        Raises
+        ------
+        ValueError
+            Without ``item`` (a suite's draw is one run per item).
+        """
+        if item is None:
+            raise ValueError(f"replay of a suite needs item=, one of {', '.join(self.names)}")
+        return self.item(item).replay(i, **run_options)
+
+    def row(self, i: int, item: Optional[str] = None) -> Dict[str, float]:
+        """Draw ``i``'s weighted means (or item ``item``'s metrics) as a dict."""
+        if item is not None:
+            return self.item(item).row(i)
+        pos = int(np.searchsorted(self.run_index, i))
+        if pos >= len(self) or self.run_index[pos] != i:
+            raise IndexError(f"run {i} is not in this batch of {len(self)} runs")
+        return {k: float(v[pos]) for k, v in self.metrics.items()}
+
+    def summary(self, metrics: Optional[Sequence[str]] = None) -> Dict[str, Dict[str, float]]:
+        """Mean, p50, p95 and max over the draws of each weighted metric (NaN-aware)."""
+        out: Dict[str, Dict[str, float]] = {}
+        for m in metrics or MAIN_METRICS:
+            v = np.asarray(self.metrics[m], dtype=float)
+            v = v[np.isfinite(v)]
+            if not len(v):
+                out[m] = {k: float("nan") for k in ("mean", "p50", "p95", "max")}
+                continue
+            out[m] = {
+                "mean": float(np.mean(v)),
+                "p50": float(np.percentile(v, 50)),
+                "p95": float(np.percentile(v, 95)),
+                "max": float(np.max(v)),
+            }
+        return out
+
+    def to_pandas(self):
+        """One row per draw; columns ``(item, metric)`` for each item and ``("suite",
+        metric)`` for the weighted means (needs pandas)."""
+        try:
+            import pandas as pd
+        except ImportError as e:  # pragma: no cover - pandas is in the test extra
+            raise ImportError("to_pandas needs pandas: pip install pandas") from e
+        frames: List[Any] = []
+        keys = []
+        for name in self.names:
+            frames.append(pd.DataFrame(self.items[name].metrics, index=self.run_index))
+            keys.append(name)
+        frames.append(pd.DataFrame(self.metrics, index=self.run_index))
+        keys.append("suite")
+        df = pd.concat(frames, axis=1, keys=keys)
+        df.index.name = "run"
+        return df
+
+    def __repr__(self) -> str:
+        return (
+            f"SuiteResult(controller={self.controller!r}, runs={len(self)}, "
+            f"items={len(self.names)}, diverged={self.n_diverged})"
+        )
+
+
+__all__ = ["SuiteResult"]
