@@ -22,6 +22,7 @@ COMMANDS = [
     ["tune"],
     ["operability"],
     ["study", "fair"],
+    ["study", "koyama"],
     ["hil"],
 ]
 IDS = [" ".join(c) for c in COMMANDS]
@@ -48,7 +49,7 @@ FLAGS_BEFORE = {
     "--criterion rms_roll_deg=1 --runs 3 --course 30 --duration 5 --n-components 5 "
     "--spectrum ittc --uncertainty 0.1 --servo-uncertainty 0.05 --seed 2 --workers 1 "
     "--plot o.png --no-progress",
-    "study fair": "--trials 3 --runs 3 --duration 5 --course 30 --compare-runs 4 --seed 2 "
+    "study koyama": "--trials 3 --runs 3 --duration 5 --course 30 --compare-runs 4 --seed 2 "
     "--even-search --workers 1 --out f.md --no-progress",
     "hil": "--listen 127.0.0.1:9 --rate slow --realtime --duration 5 "
     "--controller state_feedback --sensors typical --command-hold ramp --noise-seed 3 "
@@ -80,7 +81,8 @@ DEFAULTS_BEFORE = {
     "tune": dict(trials=100, out="tuned.json", objective=None, constraint=[], runs=64, seed=0),
     "compare": dict(metrics=None, n_boot=9999, runs=200, course=60.0, hs=(0.5, 2.5)),
     "operability": dict(hs=[0.5, 1.0, 1.5, 2.0, 2.5], runs=16, course=0.0, criterion=[]),
-    "study fair": dict(trials=100, runs=64, compare_runs=200, seed=0, out="fair.md"),
+    "study koyama": dict(trials=100, runs=64, compare_runs=200, seed=0, out="fair.md"),
+    "study fair": dict(budget="default", seed=0, out="fair"),
     "hil": dict(listen="127.0.0.1:0", rate="fast", duration=60.0, hs=0.0, direction=30.0, seed=1),
 }
 #: Flags whose help names what they count or seed per command; the others read the same
@@ -218,8 +220,8 @@ BAD_VALUES = [
     (["tune", "--trials", "0", "--runs", "2"], "--trials", "trials = 0"),
     (["operability", "--hs", "-1", "--runs", "1"], "--hs", "hs entry -1"),
     (["operability", "--headings", "nan", "--runs", "1"], "--headings", "entry nan"),
-    (["study", "fair", "--runs", "0"], "--runs", "n_runs = 0"),
-    (["study", "fair", "--seed", "-1"], "--seed", "seed = -1"),
+    (["study", "koyama", "--runs", "0"], "--runs", "n_runs = 0"),
+    (["study", "koyama", "--seed", "-1"], "--seed", "seed = -1"),
     (["hil", "--hs", "-1"], "--hs", "hs = -1"),
     (["hil", "--noise-seed", "-1", "--hello-timeout", "0.1"], "--noise-seed", "seed = -1"),
     (["hil", "--command-timeout", "-1"], "--command-timeout", "command_timeout = -1"),
@@ -289,13 +291,19 @@ def test_a_port_out_of_range_is_a_usage_error_naming_listen(capsys):
     assert last.startswith("fshv hil: error: argument --listen") and "99999" in last, last
 
 
-def test_study_fair_without_feasible_gains_is_a_failed_goal(monkeypatch, capsys):
+@pytest.mark.parametrize("study, module, function", [
+    ("koyama", "fshv.studies.fair", "fair_study"),
+    ("fair", "fshv.studies.fair_pareto", "fair_pareto"),
+])
+def test_a_study_without_feasible_gains_is_a_failed_goal(monkeypatch, capsys, study, module, function):
     """Exit 1, as fshv tune's: the command ran, its goal failed (2 is a usage error)."""
+    import importlib
+
     import fshv.studies.fair as fair
 
     def none_feasible(*a, **k):
         raise fair.NoFeasibleGains("no feasible gains for rise_dob: relax the constraints")
 
-    monkeypatch.setattr(fair, "fair_study", none_feasible)
-    assert main(["study", "fair", "--no-progress"]) == 1
+    monkeypatch.setattr(importlib.import_module(module), function, none_feasible)
+    assert main(["study", study, "--no-progress"]) == 1
     assert "no feasible gains" in capsys.readouterr().err

@@ -67,8 +67,8 @@ BATCH_COMMANDS = {
     "compare": (["compare", "--runs", "2", "--n-boot", "100"], ["rise_dob", "state_feedback"]),
     "tune": (["tune", "--trials", "1", "--runs", "2"], ["rise_dob"]),
     "operability": (["operability", "--runs", "2", "--hs", "1", "--headings", "90"], ["rise_dob"]),
-    "study fair": (
-        ["study", "fair", "--trials", "1", "--runs", "2", "--compare-runs", "2"],
+    "study koyama": (
+        ["study", "koyama", "--trials", "1", "--runs", "2", "--compare-runs", "2"],
         ["rise_dob", "state_feedback"],
     ),
 }
@@ -108,7 +108,7 @@ def test_the_scenario_reaches_each_batch_command(command, scenario_file, batches
         assert {k: spec[k] for k in ("sea", "uncertainty", "servo_disturbance")} == _draws(
             sc, **changes
         )
-    if command == "study fair":  # the result names the scenario and quotes it
+    if command == "study koyama":  # the result names the scenario and quotes it
         text = (tmp_path / "out").read_text(encoding="utf-8")
         assert f"--scenario {scenario_file}" in text and "scenario custom: " in text
 
@@ -281,12 +281,13 @@ def test_a_bad_scenario_is_a_usage_error(argv, said, tmp_path, capsys):
 def test_the_given_options_are_those_on_the_command_line():
     got = app.given_options(["montecarlo", "--scenario", "paper", "--hs", "2", "--compare"])
     assert got == {"cmd", "scenario", "hs", "compare"}
-    assert app.given_options(["study", "fair", "--trials", "3"]) == {"cmd", "study", "trials"}
+    assert app.given_options(["study", "koyama", "--trials", "3"]) == {"cmd", "study", "trials"}
 
 
 def test_every_command_takes_a_scenario():
     for command in (["demo"], ["montecarlo"], ["compare"], ["tune"], ["operability"], ["hil"]):
         a = app.parser().parse_args([*command, "--scenario", "paper", "--save-scenario", "x"])
         assert (a.scenario, a.save_scenario) == ("paper", "x")
-    a = app.parser().parse_args(["study", "fair", "--scenario", "realistic"])
-    assert a.scenario == "realistic"
+    for study in ("fair", "koyama"):
+        a = app.parser().parse_args(["study", study, "--scenario", "realistic"])
+        assert a.scenario == "realistic"

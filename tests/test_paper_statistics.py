@@ -1,6 +1,6 @@
 """The paper's claims over many sea seeds (fshv.paper.statistics, `fshv paper --seeds`):
 the section is there, its verdicts follow from its own CI numbers, seeds=0 leaves it out,
-and `fshv study fair` tunes both controllers and writes its result."""
+and `fshv study koyama` tunes both controllers and writes its result."""
 
 import json
 import re
@@ -120,14 +120,14 @@ def test_overall_verdict_words():
 def test_cli_study_fair_tiny_budget(tmp_path, capsys, even):
     pytest.importorskip("optuna")
     out = tmp_path / "fair.md"
-    argv = ["study", "fair", "--trials", "3", "--runs", "4", "--duration", "5"]
+    argv = ["study", "koyama", "--trials", "3", "--runs", "4", "--duration", "5"]
     argv += ["--compare-runs", "6", "--out", str(out), "--no-progress"]
     argv += ["--even-search"] if even else []
     assert main(argv) == 0
     text = out.read_text(encoding="utf-8")
     assert "# Fair verdict" in text and "## rise_dob tuned" in text
     assert "## state_feedback tuned" in text
-    assert "fshv study fair --trials 3 --runs 4 --duration 5" in text
+    assert "fshv study koyama --trials 3 --runs 4 --duration 5" in text
     # each verdict in the table follows from its CI
     rows = re.findall(
         r"^\| `(\w+)` \| .* \| \[(\S+), (\S+)\] \| (\d+) \| ([a-z ]+) \|$", text, re.M

@@ -358,7 +358,7 @@ def test_study_fair_refuses_bad_budgets_before_tuning(flags, match, capsys, tmp_
     from fshv.cli import main
 
     out = tmp_path / "fair.md"
-    args = ["study", "fair", "--trials", "2", "--duration", "1", "--no-progress", "--out"]
+    args = ["study", "koyama", "--trials", "2", "--duration", "1", "--no-progress", "--out"]
     assert main([*args, str(out), *flags]) == 2
     assert match in capsys.readouterr().err and not out.exists()
 

@@ -1,5 +1,7 @@
-"""``fshv study fair``: the fair verdict (:func:`fshv.studies.fair_study`) as a command
-that writes a short markdown result."""
+"""``fshv study fair``: the fair verdict on Pareto fronts over a manoeuvre suite
+(:func:`fshv.studies.fair_pareto`), written as fair.json, report.md and a figure; and
+``fshv study koyama``: the one-cost verdict of release 0.3 (:func:`fshv.studies.fair_study`),
+one manoeuvre and Koyama's cost, as a short markdown result."""
 
 from __future__ import annotations
 
@@ -63,15 +65,36 @@ def add_parser(sub: Any) -> None:
     """
     s = sub.add_parser(
         "study",
-        help="documented studies: 'fair' (both controllers tuned alike)",
-        description="documented studies: 'fair' (both controllers tuned alike)",
+        help="documented studies: 'fair' (Pareto fronts, both controllers tuned alike), "
+        "'koyama' (one cost, one manoeuvre)",
+        description="documented studies: 'fair' (Pareto fronts over a manoeuvre suite, both "
+        "controllers tuned alike), 'koyama' (Koyama's cost on one turn)",
     )
     ss = s.add_subparsers(dest="study", required=True)
-    f = common.add_command(
+    p = common.add_command(
         ss,
         "fair",
-        "tune both controllers with the same budget, objective and draws, then compare "
-        "the tuned pair on fresh draws (needs fshv[tune])",
+        "tune both controllers by NSGA-II on heading, roll and flap activity over the "
+        "manoeuvre suite, with the same budget and draws, then compare their Pareto fronts "
+        "on fresh draws (needs fshv[tune])",
+    )
+    p.add_argument(
+        "--budget",
+        choices=("default", "quick"),
+        default="default",
+        help="default: 24 x 12 trials of 16 draws per controller, 100 fresh draws; "
+        "quick: a check that it runs (under 2 min)",
+    )
+    common.add_seed(p, 0, of="tuning")
+    common.add_workers(p)
+    common.add_out(p, "fair", "the directory of fair.json, report.md and fronts.png")
+    common.add_no_progress(p)
+    scenarios.add_scenario(p)
+    f = common.add_command(
+        ss,
+        "koyama",
+        "tune both controllers with the same budget, objective (Koyama's cost) and draws, "
+        "then compare the tuned pair on fresh draws (needs fshv[tune])",
     )
     common.add_trials(f, per="controller")
     common.add_runs(f, 64, per="trial")
@@ -127,7 +150,7 @@ def fair_markdown(
     cons = ", ".join(f"{k} ≤ {v:g}" for k, v in constraints.items()) or "none"
     name = getattr(a, "scenario", None) if scenario is not None else None
     cmd = (
-        f"fshv study fair --trials {a.trials} --runs {a.runs} --duration {a.duration:g} "
+        f"fshv study koyama --trials {a.trials} --runs {a.runs} --duration {a.duration:g} "
         f"--course {a.course:g} --compare-runs {a.compare_runs} --seed {a.seed} "
         + ("--even-search " if a.even_search else "")
         + (f"--scenario {shlex.quote(name)} " if name else "")
@@ -212,6 +235,8 @@ def run(a: argparse.Namespace) -> Optional[int]:
     """
     if a.cmd != "study":
         return None
+    if a.study == "fair":
+        return _fair(a)
     from ..studies.fair import EVEN_GAINS, NoFeasibleGains, default_draws, fair_study
 
     objective, constraints = default_objective()
@@ -234,12 +259,44 @@ def run(a: argparse.Namespace) -> Optional[int]:
             **sc.draws(),
         )
     except NoFeasibleGains as e:
-        print(f"fshv study fair: {e}", file=sys.stderr)
+        print(f"fshv study koyama: {e}", file=sys.stderr)
         return 1
     text = fair_markdown(fs, a, objective, constraints, sc)
     with open(a.out, "w", encoding="utf-8") as fh:
         fh.write(text)
-    print(f"fshv study fair: {time.perf_counter() - t0:.1f} s")
+    print(f"fshv study koyama: {time.perf_counter() - t0:.1f} s")
     print(fs.comparison.table())
     print(f"result: {a.out}")
+    return 0
+
+
+def _fair(a: argparse.Namespace) -> int:
+    """``fshv study fair``: the Pareto study in the scenario (default: the fair study's
+    draws on the ideal plant), written to ``--out``."""
+    from ..studies.fair import NoFeasibleGains, default_draws
+    from ..studies.fair_pareto import fair_pareto
+
+    sc = scenarios.effective(a, Scenario(**default_draws()), ())
+    name = getattr(a, "scenario", None)
+    cmd = (
+        f"fshv study fair --budget {a.budget} --seed {a.seed} "
+        + (f"--scenario {shlex.quote(name)} " if name else "")
+        + f"--out {shlex.quote(a.out)}"
+    )
+    try:
+        study = fair_pareto(
+            sc.simulator(),
+            budget=a.budget,
+            seed=a.seed,
+            workers=a.workers,
+            progress=not a.no_progress,
+            **sc.draws(),
+        )
+    except NoFeasibleGains as e:
+        print(f"fshv study fair: {e}", file=sys.stderr)
+        return 1
+    paths = study.save(a.out, cmd)
+    print(f"fshv study fair: {study.elapsed_s:.1f} s")
+    print(study.verdict)
+    print("result: " + ", ".join(paths.values()))
     return 0

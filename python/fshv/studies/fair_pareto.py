@@ -1,0 +1,591 @@
+"""The fair verdict on Pareto fronts (issue 22): both controllers tuned alike over a
+manoeuvre suite by NSGA-II on several objectives, every front member re-evaluated on the
+same fresh draws, and the fronts compared by their hypervolumes, coverage and knees.
+
+1. Each controller is tuned by :func:`fshv.tune` (``sampler="nsga2"``) with the same
+   budget (population × generations trials, each on the same ``draws`` draws of the whole
+   suite), the same objectives (default :data:`~fshv.tuning.PARETO_OBJECTIVES`: the p95
+   over the draws of the suite's weighted rms heading error, rms roll and flap activity),
+   the same constraints (:data:`~fshv.tuning.PARETO_CONSTRAINTS`; a diverged run makes a
+   trial infeasible) and its default search space (the same bounds table for both).
+2. Its front is the feasible trials no other feasible trial dominates. Every member, and
+   every member of the front after half the trials, is run again on ``fresh`` draws the
+   tuning never saw (seed ``fresh_seed``), the same draws for every member of both
+   controllers; a member that diverges there leaves the front (counted).
+3. On the fresh values: the reference point is 1.1 × the worst value of each objective
+   over both fronts; each front's hypervolume against it (exact,
+   :func:`fshv.stats.pareto.hypervolume`), the bootstrap 95 % CI of the difference
+   (rise_dob − state_feedback) over the fresh draws (paired: the same resampled draws for
+   both fronts), the coverage C(A, B) both ways, each front's knee (nearest the utopia
+   point once each objective is scaled to [0, 1] over both fronts), and a read-out at each
+   knee's flap activity.
+4. The half-budget fronts, on the same fresh draws and against the same reference point:
+   a hypervolume more than 5 % below the full budget's says the fronts may not have
+   converged.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import time
+from dataclasses import asdict, dataclass, field
+from typing import Any, Dict, List, Mapping, Optional, Sequence, Tuple, Union
+
+import numpy as np
+
+from .._util.checks import positive_int
+from ..batch.montecarlo import SeaDistribution, Uncertainty, monte_carlo
+from ..manoeuvres import STANDARD, Suite
+from ..simulator import Simulator
+from ..stats.pareto import (
+    coverage,
+    hypervolume,
+    hypervolume_difference_ci,
+    knee,
+    nondominated,
+    reference_point,
+)
+from ..tuning import (
+    PARETO_CONSTRAINTS,
+    PARETO_OBJECTIVES,
+    Statistic,
+    apply_gains,
+    search_space,
+    tune,
+)
+from .fair import NoFeasibleGains, default_draws
+
+CONTROLLERS = ("rise_dob", "state_feedback")
+#: A half-budget hypervolume this far below the full budget's says "may not have converged".
+CONVERGED_WITHIN = 0.05
+
+
+@dataclass(frozen=True)
+class Budget:
+    """What each controller's tuning gets: ``population`` × ``generations`` NSGA-II
+    trials, each on ``draws`` draws of the whole suite; the fronts are then re-evaluated
+    on ``fresh`` draws.
+
+    Raises
+    ------
+    ValueError
+        A count below its minimum (population 2, generations 2 so that there is a half
+        budget, draws 1, fresh 4), named.
+    """
+
+    population: int = 24
+    generations: int = 12
+    draws: int = 16
+    fresh: int = 100
+
+    def __post_init__(self) -> None:
+        for name, low in (("population", 2), ("generations", 2), ("draws", 1), ("fresh", 4)):
+            positive_int(f"budget.{name}", getattr(self, name), minimum=low)
+
+    @property
+    def trials(self) -> int:
+        """Trials per controller."""
+        return self.population * self.generations
+
+    def to_dict(self) -> Dict[str, int]:
+        return {**asdict(self), "trials": self.trials}
+
+
+#: The named budgets: ``default`` (issue 22's: 24 × 12 trials of 16 draws, 100 fresh
+#: draws) and ``quick`` (a check that the whole study runs, for the tests: under 2 min).
+BUDGETS: Dict[str, Budget] = {
+    "default": Budget(),
+    "quick": Budget(population=6, generations=2, draws=2, fresh=6),
+}
+
+
+@dataclass
+class Front:
+    """One controller's front on the fresh draws: ``gains[j]`` (the searched gains of
+    member j), ``objectives`` (members × objectives: the statistic of each objective over
+    the fresh draws), ``per_draw`` (members × draws × objectives: each draw's weighted
+    suite means), the tuning-draw objectives ``tuning``, the members that diverged on the
+    fresh draws (``dropped``, left out), and the ``knee`` index."""
+
+    controller: str
+    gains: List[Dict[str, float]]
+    objectives: np.ndarray
+    per_draw: np.ndarray
+    tuning: np.ndarray
+    dropped: int
+    knee: int = -1
+    hypervolume: float = math.nan
+
+    def table(self, names: Sequence[str]) -> str:
+        """The members as a markdown table, the knee marked."""
+        keys = sorted({k for g in self.gains for k in g})
+        head = "| | " + " | ".join(f"`{n}`" for n in names) + " | " + " | ".join(keys) + " |"
+        rule = "|---" * (1 + len(names) + len(keys)) + "|"
+        rows = [head, rule]
+        for j, (g, v) in enumerate(zip(self.gains, self.objectives)):
+            mark = "knee" if j == self.knee else str(j)
+            rows.append(
+                f"| {mark} | "
+                + " | ".join(f"{x:.4g}" for x in v)
+                + " | "
+                + " | ".join(f"{g[k]:.4g}" for k in keys)
+                + " |"
+            )
+        return "\n".join(rows)
+
+
+@dataclass
+class FairPareto:
+    """:func:`fair_pareto`'s result (see the module docs): ``fronts`` and
+    ``half_fronts`` by controller, ``reference_point``, ``hv_difference`` (bootstrap CI,
+    rise_dob − state_feedback), ``coverage``, ``readout``, ``verdict`` (words),
+    ``converged``, ``budget``, ``elapsed_s`` and what the study was run with."""
+
+    objectives: List[str]
+    constraints: Dict[str, float]
+    suite: Suite
+    budget: Budget
+    fronts: Dict[str, Front]
+    half_fronts: Dict[str, Front]
+    reference_point: np.ndarray
+    hv_difference: Any
+    coverage: Dict[str, float]
+    readout: Dict[str, Dict[str, float]]
+    converged: bool
+    verdict: str
+    seed: int
+    fresh_seed: int
+    elapsed_s: float
+    timings: Dict[str, float] = field(default_factory=dict)
+
+    def to_dict(self) -> Dict[str, Any]:
+        """What ``fair.json`` holds (plain JSON values)."""
+
+        def front(f: Front) -> Dict[str, Any]:
+            return {
+                "front": f.objectives.tolist(),
+                "gains": f.gains,
+                "tuning_objectives": f.tuning.tolist(),
+                "dropped_diverged": f.dropped,
+                "knee": {
+                    "index": f.knee,
+                    "objectives": f.objectives[f.knee].tolist(),
+                    "gains": f.gains[f.knee],
+                },
+                "hypervolume": {"value": f.hypervolume},
+            }
+
+        half = {c: {"value": f.hypervolume} for c, f in self.half_fronts.items()}
+        for c, h in half.items():
+            full = self.fronts[c].hypervolume
+            h["ratio_to_full"] = h["value"] / full if full > 0 else math.nan
+        half["converged"] = self.converged
+        half["within"] = CONVERGED_WITHIN
+        return {
+            "reference_point": self.reference_point.tolist(),
+            "objectives": self.objectives,
+            "constraints": self.constraints,
+            **{c: front(f) for c, f in self.fronts.items()},
+            "hypervolume_difference": self.hv_difference.to_dict(),
+            "coverage": dict(self.coverage),
+            "readout": self.readout,
+            "verdict": self.verdict,
+            "budget": self.budget.to_dict(),
+            "hypervolume_at_half_budget": half,
+            "suite": self.suite.to_dict(),
+            "seed": self.seed,
+            "fresh_seed": self.fresh_seed,
+            "elapsed_s": self.elapsed_s,
+            "timings_s": self.timings,
+        }
+
+    def save(self, out: Union[str, "os.PathLike[str]"], command: str = "") -> Dict[str, str]:
+        """Writes ``out/fair.json``, ``out/report.md`` and ``out/fronts.png``.
+
+        Returns
+        -------
+        dict
+            The paths written, by kind.
+        """
+        os.makedirs(out, exist_ok=True)
+        paths = {
+            "json": os.path.join(out, "fair.json"),
+            "report": os.path.join(out, "report.md"),
+            "figure": os.path.join(out, "fronts.png"),
+        }
+        with open(paths["json"], "w") as f:
+            json.dump(self.to_dict(), f, indent=1)
+            f.write("\n")
+        self.plot(paths["figure"])
+        with open(paths["report"], "w") as f:
+            f.write(self.report(command, figure="fronts.png"))
+        return paths
+
+    def plot(self, path: Optional[str] = None):
+        """Pairwise projections of both fronts (fresh draws), knees starred."""
+        from .._util.plotting import pyplot
+
+        plt = pyplot()
+        pairs = [(i, j) for i in range(len(self.objectives)) for j in range(i + 1, len(self.objectives))]
+        fig, axes = plt.subplots(1, len(pairs), figsize=(4.2 * len(pairs), 3.8), squeeze=False)
+        for ax, (i, j) in zip(axes[0], pairs):
+            for k, (c, f) in enumerate(self.fronts.items()):
+                ax.plot(f.objectives[:, i], f.objectives[:, j], "o", ms=4, alpha=0.7, color=f"C{k}", label=c)
+                ax.plot(*f.objectives[f.knee, [i, j]], "*", ms=14, color=f"C{k}", mec="k", label=f"{c} knee")
+            ax.set_xlabel(self.objectives[i])
+            ax.set_ylabel(self.objectives[j])
+        axes[0, 0].legend(fontsize=7)
+        fig.suptitle(
+            f"Pareto fronts on {self.budget.fresh} fresh draws (lower is better)", fontsize=10
+        )
+        fig.tight_layout()
+        if path:
+            fig.savefig(path, dpi=100)
+        return fig
+
+    def report(self, command: str = "", figure: Optional[str] = None) -> str:
+        """The study as markdown."""
+        d = self.hv_difference
+        L = ["# Fair verdict on Pareto fronts", ""]
+        if command:
+            L += [f"Command: `{command}`. Run time: {self.elapsed_s / 60:.1f} min.", ""]
+        b = self.budget
+        L.append(
+            f"Budget per controller: NSGA-II, population {b.population} × {b.generations} "
+            f"generations = {b.trials} trials, each on {b.draws} draws of the whole suite "
+            f"({len(self.suite)} manoeuvres, {self.suite.simulated_s:g} s simulated per "
+            f"draw); fronts re-evaluated on {b.fresh} fresh draws (seed {self.fresh_seed}; "
+            f"tuning seed {self.seed}). Objectives (minimised): "
+            + ", ".join(f"`{o}`" for o in self.objectives)
+            + "; constraints: "
+            + ", ".join(f"`{k}` ≤ {v:g}" for k, v in self.constraints.items())
+            + ", no diverged run."
+        )
+        L += ["", "## Verdict", "", self.verdict, ""]
+        ref = ", ".join(f"{x:.4g}" for x in self.reference_point)
+        L.append("| | rise_dob | state_feedback |")
+        L.append("|---|---|---|")
+        fr, fs = self.fronts["rise_dob"], self.fronts["state_feedback"]
+        L.append(f"| front members (fresh draws) | {len(fr.gains)} | {len(fs.gains)} |")
+        L.append(f"| left out, diverged on fresh draws | {fr.dropped} | {fs.dropped} |")
+        L.append(f"| hypervolume | {fr.hypervolume:.4g} | {fs.hypervolume:.4g} |")
+        hr, hs = self.half_fronts["rise_dob"], self.half_fronts["state_feedback"]
+        L.append(f"| hypervolume at half the budget | {hr.hypervolume:.4g} | {hs.hypervolume:.4g} |")
+        L.append(
+            f"| coverage: share of the other front it dominates | "
+            f"{self.coverage['rise_over_baseline']:.2f} | {self.coverage['baseline_over_rise']:.2f} |"
+        )
+        knees = [", ".join(f"{x:.4g}" for x in f.objectives[f.knee]) for f in (fr, fs)]
+        L.append(f"| knee ({', '.join(self.objectives)}) | {knees[0]} | {knees[1]} |")
+        L += [
+            "",
+            f"Reference point ({', '.join(self.objectives)}): ({ref}). Hypervolume difference "
+            f"rise_dob − state_feedback: {d.estimate:.4g}, bootstrap {100 * d.level:.0f} % CI "
+            f"[{d.ci_low:.4g}, {d.ci_high:.4g}] over the fresh draws ({d.n_boot} resamples).",
+            "",
+        ]
+        if figure:
+            L += [f"![Pareto fronts, pairwise projections]({figure})", ""]
+        for c, f in self.fronts.items():
+            L += [f"## {c}: front on the fresh draws", "", f.table(self.objectives), ""]
+        return "\n".join(L)
+
+
+def _members(rows: List[Dict[str, Any]], space: Sequence[str]) -> List[Dict[str, float]]:
+    return [{k: float(r[k]) for k in space} for r in rows]
+
+
+def _front_rows(rows: List[Dict[str, Any]], k: int) -> List[Dict[str, Any]]:
+    ok = [r for r in rows if r["feasible"]]
+    if not ok:
+        return []
+    v = np.array([[r[f"value_{i}"] for i in range(k)] for r in ok])
+    return [r for r, keep in zip(ok, nondominated(v)) if keep]
+
+
+def _statistic(stat: Statistic, per_draw: np.ndarray, axis: int) -> np.ndarray:
+    """The tuner's statistic of the per-draw values along ``axis`` (p95 by default)."""
+    fns = {"mean": np.mean, "median": np.median, "max": np.max, "min": np.min, "std": np.std}
+    if stat.stat in fns:
+        return fns[stat.stat](per_draw, axis=axis)
+    return np.percentile(per_draw, float(stat.stat[1:]), axis=axis)
+
+
+def fair_pareto(
+    simulator: Optional[Simulator] = None,
+    *,
+    suite: Suite = STANDARD,
+    budget: Union[str, Budget] = "default",
+    sea: Optional[SeaDistribution] = None,
+    uncertainty: Optional[Uncertainty] = None,
+    servo_disturbance: Any = None,
+    objectives: Sequence[str] = PARETO_OBJECTIVES,
+    constraints: Mapping[str, float] = PARETO_CONSTRAINTS,
+    gains: Optional[Mapping[str, Any]] = None,
+    seed: int = 0,
+    fresh_seed: Optional[int] = None,
+    n_boot: int = 2000,
+    workers: Optional[int] = None,
+    executor: Any = None,
+    progress: bool = False,
+) -> FairPareto:
+    """Both controllers tuned alike on a suite, their Pareto fronts compared on fresh draws
+    (the module docs say how).
+
+    Parameters
+    ----------
+    simulator : Simulator, optional
+        The closed loop both controllers share (e.g. a :class:`~fshv.Scenario`'s
+        ``simulator()``); each is ``simulator.replace(controller=...)``. Default
+        ``Simulator()``.
+    suite : fshv.manoeuvres.Suite, optional
+        The manoeuvres every draw runs (default the standard suite).
+    budget : {"default", "quick"} or Budget, optional
+        :data:`BUDGETS`.
+    sea, uncertainty, servo_disturbance
+        The draws, as in :func:`fshv.monte_carlo` (default :func:`default_draws`).
+    objectives : sequence of str, optional
+        Two or more ``"STAT:METRIC"`` statistics (percentiles or mean, median, max, min,
+        std), minimised; the third (or last) is read as the flap activity of the read-out.
+    constraints : dict, optional
+        As in :func:`fshv.tune`.
+    gains : dict, optional
+        ``{controller: gains searched}`` (default each controller's default space).
+    seed, fresh_seed : int, optional
+        The tuning draws and samplers; the fresh draws (default ``seed + 1``).
+    n_boot : int, optional
+        Bootstrap resamples of the hypervolume difference.
+    workers, executor, progress
+        As in :func:`fshv.tune`.
+
+    Returns
+    -------
+    FairPareto
+        Fronts, hypervolumes, CI, coverage, knees, read-out and verdict; ``save(dir)``
+        writes fair.json, report.md and the figure.
+
+    Raises
+    ------
+    ValueError
+        An unknown budget, fewer than two objectives, a controller without two feasible
+        front members, or what :func:`fshv.tune` refuses.
+    ImportError
+        Without optuna (``pip install fshv[tune]``).
+    """
+    t_start = time.perf_counter()
+    if isinstance(budget, str):
+        if budget not in BUDGETS:
+            raise ValueError(f"invalid budget = {budget!r}: one of {', '.join(BUDGETS)}")
+        budget = BUDGETS[budget]
+    if not isinstance(budget, Budget):
+        raise TypeError(f"budget must be a name or a Budget, got {budget!r}")
+    stats = [Statistic(o) for o in objectives]
+    if len(stats) < 2:
+        raise ValueError(f"a Pareto study needs two or more objectives, got {list(objectives)}")
+    if not isinstance(suite, Suite):
+        raise TypeError(f"suite must be a fshv.manoeuvres.Suite, got {type(suite).__name__}")
+    fresh_seed = seed + 1 if fresh_seed is None else fresh_seed
+    default = default_draws()
+    sea = default["sea"] if sea is None else sea
+    uncertainty = default["uncertainty"] if uncertainty is None else uncertainty
+    base = Simulator() if simulator is None else simulator
+    if not isinstance(base, Simulator):
+        raise TypeError(f"simulator must be a fshv.Simulator, got {type(base).__name__}")
+    draws = dict(
+        sea=sea,
+        uncertainty=uncertainty,
+        servo_disturbance=servo_disturbance,
+        workers=workers,
+        executor=executor,
+    )
+    k = len(stats)
+    names = [s.name for s in stats]
+    fronts: Dict[str, Front] = {}
+    half: Dict[str, Front] = {}
+    timings: Dict[str, float] = {}
+    for ctl in CONTROLLERS:
+        t0 = time.perf_counter()
+        sim = base.replace(controller=ctl)
+        tr = tune(
+            sim,
+            budget.draws,
+            suite,
+            None,
+            objective=names,
+            constraints=dict(constraints),
+            trials=budget.trials,
+            sampler="nsga2",
+            population_size=budget.population,
+            seed=seed,
+            fresh_seed=fresh_seed,
+            gains=None if gains is None else gains.get(ctl),
+            progress=progress,
+            **draws,
+        )
+        timings[f"tune_{ctl}"] = time.perf_counter() - t0
+        space = list(search_space(ctl, None if gains is None else gains.get(ctl)))
+        full_rows = _front_rows(tr.history.rows, k)
+        half_rows = _front_rows([r for r in tr.history.rows if r["trial"] < budget.trials // 2], k)
+        if len(full_rows) < 2:
+            raise NoFeasibleGains(
+                f"{ctl}: {len(full_rows)} feasible front member(s) after {budget.trials} trials; "
+                "a front needs two: a larger budget, or relax the constraints"
+            )
+        t0 = time.perf_counter()
+        cache: Dict[Tuple[float, ...], Tuple[np.ndarray, bool]] = {}
+
+        def fresh(rows: List[Dict[str, Any]]) -> Front:
+            members, per, tuning_v, dropped = [], [], [], 0
+            for row, g in zip(rows, _members(rows, space)):
+                key = tuple(g[n] for n in space)
+                if key not in cache:
+                    r = monte_carlo(
+                        budget.fresh,
+                        suite,
+                        simulator=sim.replace(gains=apply_gains(sim.gains, g)),
+                        seed=fresh_seed,
+                        progress=False,
+                        **draws,
+                    )
+                    v = np.stack([np.asarray(r.metrics[s.metric], float) for s in stats], axis=1)
+                    cache[key] = (v, r.n_diverged == 0 and bool(np.all(np.isfinite(v))))
+                v, ok = cache[key]
+                if not ok:
+                    dropped += 1
+                    continue
+                members.append(g)
+                per.append(v)
+                tuning_v.append([row[f"value_{i}"] for i in range(k)])
+            per_draw = np.array(per).reshape(len(per), budget.fresh, k)
+            objs = np.stack(
+                [_statistic(s, per_draw[:, :, i], axis=1) for i, s in enumerate(stats)], axis=1
+            ) if per else np.empty((0, k))
+            return Front(ctl, members, objs, per_draw, np.array(tuning_v).reshape(-1, k), dropped)
+
+        fronts[ctl] = fresh(full_rows)
+        half[ctl] = fresh(half_rows)
+        timings[f"fresh_{ctl}"] = time.perf_counter() - t0
+        if len(fronts[ctl].gains) < 2:
+            raise NoFeasibleGains(
+                f"{ctl}: {len(fronts[ctl].gains)} front member(s) left on the fresh draws "
+                f"({fronts[ctl].dropped} diverged); a front needs two"
+            )
+    fr, fb = fronts["rise_dob"], fronts["state_feedback"]
+    ref = np.asarray(reference_point(fr.objectives, fb.objectives))
+    for f in (*fronts.values(), *half.values()):
+        if len(f.gains):
+            f.knee = int(knee(f.objectives, scale_with=(fr.objectives, fb.objectives)))
+            f.hypervolume = float(hypervolume(f.objectives, ref))
+        else:
+            f.hypervolume = 0.0
+    diff = hypervolume_difference_ci(
+        fr.per_draw,
+        fb.per_draw,
+        ref,
+        statistic=lambda v, axis: np.stack(
+            [_statistic(s, np.take(v, i, axis=-1), axis=axis) for i, s in enumerate(stats)],
+            axis=-1,
+        ),
+        n_boot=n_boot,
+        seed=seed,
+    )
+    cov = {
+        "rise_over_baseline": float(coverage(fr.objectives, fb.objectives)),
+        "baseline_over_rise": float(coverage(fb.objectives, fr.objectives)),
+    }
+    readout = _readout(fronts, names)
+    converged = all(
+        half[c].hypervolume >= (1.0 - CONVERGED_WITHIN) * fronts[c].hypervolume for c in CONTROLLERS
+    )
+    verdict = _verdict(fronts, diff, cov, readout, converged, names)
+    return FairPareto(
+        names,
+        dict(constraints),
+        suite,
+        budget,
+        fronts,
+        half,
+        ref,
+        diff,
+        cov,
+        readout,
+        converged,
+        verdict,
+        seed,
+        fresh_seed,
+        time.perf_counter() - t_start,
+        timings,
+    )
+
+
+def _readout(fronts: Dict[str, Front], names: Sequence[str]) -> Dict[str, Dict[str, float]]:
+    """At each knee's flap activity (the last objective), the other controller's best
+    heading (first objective) and best roll (second) among its members with no more flap
+    activity (NaN when it has none)."""
+    out: Dict[str, Dict[str, float]] = {}
+    for mine, other in (("state_feedback", "rise_dob"), ("rise_dob", "state_feedback")):
+        f, g = fronts[mine], fronts[other]
+        flap = float(f.objectives[f.knee, -1])
+        within = g.objectives[g.objectives[:, -1] <= flap]
+        out[f"{other}_at_{mine}_knee"] = {
+            "flap_activity": flap,
+            "knee_heading": float(f.objectives[f.knee, 0]),
+            "knee_roll": float(f.objectives[f.knee, 1]),
+            "members": int(len(within)),
+            "best_heading": float(within[:, 0].min()) if len(within) else math.nan,
+            "best_roll": float(within[:, 1].min()) if len(within) else math.nan,
+        }
+    return out
+
+
+def _verdict(fronts, diff, cov, readout, converged, names) -> str:
+    """The study's answer in words, from its numbers."""
+    if diff.ci_low > 0:
+        hv = (
+            f"rise_dob's front covers more of the objective space: its hypervolume exceeds the "
+            f"baseline's by {diff.estimate:.3g} (95 % CI [{diff.ci_low:.3g}, {diff.ci_high:.3g}])"
+        )
+    elif diff.ci_high < 0:
+        hv = (
+            f"the baseline's front covers more of the objective space: rise_dob's hypervolume is "
+            f"{-diff.estimate:.3g} smaller (95 % CI [{diff.ci_low:.3g}, {diff.ci_high:.3g}])"
+        )
+    else:
+        hv = (
+            f"the hypervolumes do not differ beyond the draws' noise (rise_dob − baseline "
+            f"{diff.estimate:.3g}, 95 % CI [{diff.ci_low:.3g}, {diff.ci_high:.3g}])"
+        )
+    c = (
+        f"rise_dob's members dominate {100 * cov['rise_over_baseline']:.0f} % of the baseline's, "
+        f"the baseline's {100 * cov['baseline_over_rise']:.0f} % of rise_dob's"
+    )
+    parts = [hv[0].upper() + hv[1:] + "; " + c + "."]
+    for key, who, than in (
+        ("rise_dob_at_state_feedback_knee", "rise_dob", "the baseline"),
+        ("state_feedback_at_rise_dob_knee", "the baseline", "rise_dob"),
+    ):
+        r = readout[key]
+        if r["members"] == 0:
+            parts.append(
+                f"At {than}'s knee flap activity ({r['flap_activity']:.3g}), {who} has no front "
+                "member that uses as little."
+            )
+            continue
+        parts.append(
+            f"At {than}'s knee flap activity ({names[-1]} ≤ {r['flap_activity']:.3g}), {who}'s "
+            f"best heading is {r['best_heading']:.3g} against the knee's {r['knee_heading']:.3g} "
+            f"({names[0]}) and its best roll {r['best_roll']:.3g} against {r['knee_roll']:.3g} "
+            f"({names[1]})."
+        )
+    if not converged:
+        parts.append(
+            f"The half-budget fronts reach a hypervolume more than {100 * CONVERGED_WITHIN:.0f} % "
+            "below the full budget's: the fronts may not have converged, and a larger budget "
+            "may change this verdict."
+        )
+    return " ".join(parts)
+
+
+__all__ = ["fair_pareto", "FairPareto", "Front", "Budget", "BUDGETS", "CONVERGED_WITHIN"]
