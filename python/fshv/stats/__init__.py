@@ -4,7 +4,12 @@
   metric with bootstrap confidence intervals (:class:`Comparison`;
   :func:`compare_results` for batches already run), built from :func:`paired`;
 - :func:`operability` maps where a controller keeps its criteria over Hs and the
-  relative wave heading (:class:`Operability`, a polar plot).
+  relative wave heading (:class:`Operability`, a polar plot);
+- Pareto-front indicators (:mod:`fshv.stats.pareto`, objectives minimised) to compare
+  two tuned fronts: :func:`nondominated`, the exact :func:`hypervolume` with a shared
+  :func:`reference_point`, the set :func:`coverage`, the :func:`knee`, and
+  :func:`hypervolume_difference_ci`, the paired bootstrap interval of the hypervolume
+  difference over common draws (:class:`HypervolumeDifference`).
 """
 
 from .comparison import (
@@ -23,6 +28,15 @@ from .comparison import (
     verdict,
 )
 from .operability import Operability, operability, wave_direction_deg
+from .pareto import (
+    HypervolumeDifference,
+    coverage,
+    hypervolume,
+    hypervolume_difference_ci,
+    knee,
+    nondominated,
+    reference_point,
+)
 
 __all__ = [
     "compare",
@@ -41,4 +55,11 @@ __all__ = [
     "operability",
     "Operability",
     "wave_direction_deg",
+    "nondominated",
+    "hypervolume",
+    "reference_point",
+    "coverage",
+    "knee",
+    "hypervolume_difference_ci",
+    "HypervolumeDifference",
 ]
