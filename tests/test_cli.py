@@ -198,9 +198,11 @@ def test_an_old_spelling_parses_to_the_new_value_and_is_hidden(capsys):
 def test_a_bad_flag_and_a_bad_type_exit_2(command, capsys):
     assert main([*command, "--warp", "1"]) == 2
     assert "unrecognized arguments: --warp" in capsys.readouterr().err
-    assert main([*command, "--duration", "soon"]) == 2
+    # study fair has no duration (its suite has them): its seed's type, then
+    flag, kind = ("--seed", "int") if command == ["study", "fair"] else ("--duration", "float")
+    assert main([*command, flag, "soon"]) == 2
     err = capsys.readouterr().err
-    assert "error: argument --duration: invalid float value: 'soon'" in err
+    assert f"error: argument {flag}: invalid {kind} value: 'soon'" in err
     assert "Traceback" not in err
 
 
@@ -291,11 +293,16 @@ def test_a_port_out_of_range_is_a_usage_error_naming_listen(capsys):
     assert last.startswith("fshv hil: error: argument --listen") and "99999" in last, last
 
 
-@pytest.mark.parametrize("study, module, function", [
-    ("koyama", "fshv.studies.fair", "fair_study"),
-    ("fair", "fshv.studies.fair_pareto", "fair_pareto"),
-])
-def test_a_study_without_feasible_gains_is_a_failed_goal(monkeypatch, capsys, study, module, function):
+@pytest.mark.parametrize(
+    "study, module, function",
+    [
+        ("koyama", "fshv.studies.fair", "fair_study"),
+        ("fair", "fshv.studies.fair_pareto", "fair_pareto"),
+    ],
+)
+def test_a_study_without_feasible_gains_is_a_failed_goal(
+    monkeypatch, capsys, study, module, function
+):
     """Exit 1, as fshv tune's: the command ran, its goal failed (2 is a usage error)."""
     import importlib
 

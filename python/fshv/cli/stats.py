@@ -65,7 +65,7 @@ def add_parsers(sub: Any) -> None:
         action="append",
         default=None,
         metavar="STAT:METRIC",
-        help="to minimise (default: p95:koyama_cost); twice: a Pareto front",
+        help="to minimise (default: p95:koyama_cost); twice or more: a Pareto front",
     )
     t.add_argument(
         "--constraint",
@@ -86,7 +86,7 @@ def add_parsers(sub: Any) -> None:
         "--sampler",
         default=None,
         choices=("cmaes", "nsga2", "tpe", "random"),
-        help="the optimiser (default: cmaes, nsga2 for two objectives)",
+        help="the optimiser (default: cmaes, nsga2 for two or more objectives)",
     )
     t.add_argument(
         "--state",
@@ -168,7 +168,7 @@ def _tune(a: argparse.Namespace) -> int:
     objective = (
         None if a.objective is None else (a.objective if len(a.objective) > 1 else a.objective[0])
     )
-    sampler = a.sampler or ("nsga2" if a.objective and len(a.objective) == 2 else "cmaes")
+    sampler = a.sampler or ("nsga2" if a.objective and len(a.objective) >= 2 else "cmaes")
     t0 = time.perf_counter()
     r = tune(
         sim,

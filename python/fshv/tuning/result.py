@@ -79,10 +79,10 @@ def _pareto(rows: List[Dict[str, Any]]) -> List[Dict[str, Any]]:
 class TuneResult:
     """What :func:`fshv.tune` found.
 
-    ``gains``: the best feasible :class:`~fshv.Gains` (with two objectives, the Pareto
-    point of lowest first objective), None if no trial was feasible; ``params``: its
+    ``gains``: the best feasible :class:`~fshv.Gains` (with two or more objectives, the
+    Pareto point of lowest first objective), None if no trial was feasible; ``params``: its
     searched values; ``history`` (:class:`History`); ``pareto``: the Pareto front's rows
-    (two objectives, else None); ``start``: trial 0, the simulator's own gains;
+    (two or more objectives, else None); ``start``: trial 0, the simulator's own gains;
     ``tuning`` and ``fresh``: the best gains evaluated on the tuning draws and on fresh
     ones (an :class:`~fshv.tuning.Evaluation` each, with its Monte Carlo ``result``).
     """

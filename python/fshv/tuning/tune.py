@@ -7,8 +7,8 @@ trial runs the same ``n_runs`` draws (common random numbers, one ``seed``) throu
 run again on fresh draws (``fresh_seed``) so that overfitting to the tuning draws shows.
 
 - Samplers: ``"cmaes"`` (optuna's CMA-ES, one objective, started from the simulator's
-  gains), ``"nsga2"`` (NSGA-II; one or two objectives, e.g. heading error against flap
-  effort, giving a Pareto front), ``"tpe"``, ``"random"``. All are seeded by ``seed``.
+  gains), ``"nsga2"`` (NSGA-II; one or more objectives, e.g. heading error, roll and flap
+  activity, giving a Pareto front), ``"tpe"``, ``"random"``. All are seeded by ``seed``.
 - Feasibility: a trial is infeasible when any run diverged, or a constraint is violated
   (:func:`tune`'s ``constraints``). Violations are recorded per trial (optuna's
   ``constraints_func`` for NSGA-II/TPE); the value a trial reports to the sampler is its
