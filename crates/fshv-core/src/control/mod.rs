@@ -5,7 +5,8 @@
 //! - [`StateFeedback`] and [`ServoFeedback`]: the paper's standard singular-perturbation
 //!   baseline (MODEL.md §6), slow and fast;
 //! - [`ReferenceModel`]: the third-order course reference (MODEL.md §7), with optional
-//!   turn-rate and turn-acceleration limits ([`TurnLimits`], §16);
+//!   turn-rate and turn-acceleration limits ([`TurnLimits`], §16), and the schedule of
+//!   its course command ([`CourseSteps`], [`CourseSchedule`]);
 //! - [`SlowEstimator`] ([`estimator`]): the Kalman filter between the slow sensors and the
 //!   slow controller (MODEL.md §17) on x = [φ, ψ, p, r, b_p, b_r], RK4 prediction of the
 //!   nominal vessel plus the Gauss–Markov wave accelerations b, Joseph-form correction
@@ -35,6 +36,7 @@
 //! the flap drives at T_f = T_s/m (e.g. 2 kHz), holding the last δ_cmd it received.
 //! Everything is generic over `f32` and `f64` (`Gains::DEFAULT.cast::<f32>()` and
 //! `Vessel::TABLE1.cast()`, `Servo::TABLE1.cast()` give the presets in `f32`).
+mod course;
 mod dob;
 pub mod estimator;
 mod hold;
@@ -42,6 +44,7 @@ mod reference;
 mod rise;
 mod state_feedback;
 
+pub use course::{CourseSchedule, CourseSteps, MAX_COURSE_STEPS};
 #[cfg(feature = "std")]
 pub(crate) use dob::StepFast;
 pub use dob::{Dob, FastOutput, FastParams, ServoFeedback};
