@@ -12,6 +12,7 @@ __all__ = [
     "CONFIG_KEYS",
     "FAST_LOG_COLUMNS",
     "LOG_COLUMNS",
+    "MAX_COURSE_STEPS",
     "PlantServer",
     "N_SLOW_SENSORS",
     "SENSOR_CHANNELS",
@@ -102,6 +103,7 @@ class Simulator:
         decimate: Optional[int] = None,
         fast_log: bool = False,
         seed: Optional[int] = None,
+        course_steps: Optional[Sequence[Tuple[float, float]]] = None,
     ) -> Dict[str, Any]: ...
     def estimator_design(self) -> Optional[Dict[str, Any]]: ...
 
@@ -120,6 +122,8 @@ BYTES_PER_SAMPLE: int
 #: Start of the steady-state window as a fraction of the run (the last quarter).
 STEADY_WINDOW: float
 SETTLING_BAND_DEG: float
+#: Most course steps one run may have (``course_steps``).
+MAX_COURSE_STEPS: int
 
 def ticks(duration: float, slow_dt: float) -> int: ...
 def check_flap_limits(params: Mapping[str, Any]) -> None: ...

@@ -3,12 +3,12 @@
 
 from __future__ import annotations
 
-from typing import Any, Dict, Mapping, Optional, Sequence, Union
+from typing import Any, Dict, Mapping, Optional, Sequence, Tuple, Union
 
 import numpy as np
 
 from . import _core
-from ._util.checks import course_rad
+from ._util.checks import course_rad, course_steps_deg, course_steps_rad
 from .model.params import (
     DEFAULTS,
     Estimator,
@@ -97,10 +97,22 @@ class Trajectory:
     slow estimator handed the slow controller (:class:`Estimated`), None without one.
     ``fast`` is the fast-rate :class:`FastLog` when asked for. A run whose state went non-finite or rolled
     past 90° stops there: ``diverged`` is True, ``diverged_at`` its time (s), and the
-    arrays hold the finite samples before it.
+    arrays hold the finite samples before it. ``course_deg`` is the run's course command
+    and ``course_steps_deg`` its later commands, ``(t_s, course_deg)`` pairs (empty
+    without steps).
     """
 
-    def __init__(self, d: Dict[str, Any], course_deg: float, controller: str) -> None:
+    #: The run's course steps, ``(t_s, course_deg)`` (a class default: trajectories
+    #: pickled before steps existed have none).
+    course_steps_deg: Tuple[Tuple[float, float], ...] = ()
+
+    def __init__(
+        self,
+        d: Dict[str, Any],
+        course_deg: float,
+        controller: str,
+        course_steps_deg: Tuple[Tuple[float, float], ...] = (),
+    ) -> None:
         for k in _SLOW:
             if k not in _MEASURED:
                 setattr(self, k, d[k])
@@ -111,6 +123,8 @@ class Trajectory:
         self.diverged_at: Optional[float] = d["diverged_at"]
         self.diverged_reason: Optional[str] = d["diverged_reason"]
         self.course_deg = float(course_deg)
+        if course_steps_deg:
+            self.course_steps_deg = tuple(course_steps_deg)
         self.controller = controller
         self._metrics: Dict[str, float] = dict(d["metrics"])
 
@@ -142,7 +156,9 @@ class Trajectory:
         ``rms_roll_deg``/``max_roll_deg``, ``max_delta_r_deg``/``max_delta_a_deg``,
         ``rms_u_c_r``/``rms_u_c_a``, ``settling_time_s`` (to within 1° of the command; NaN if
         not settled), ``final_heading_error_deg`` and ``steady_rms_heading_error_deg``
-        (ψ_c − ψ, last quarter), ``duration_s``; the flap-limit metrics of MODEL.md §12
+        (ψ_c − ψ, last quarter), ``duration_s``; with ``course_steps`` ψ_c is the command in
+        force at each sample, and the settling time (still from t = 0) is taken after the
+        last step; the flap-limit metrics of MODEL.md §12
         over the servo substeps, ``stop_fraction_r``/``_a`` (share at the deflection stop),
         ``rate_limit_fraction_r``/``_a`` (share in which the rate limit acted), both 0
         without :class:`~fshv.FlapLimits`, and ``max_delta_rate_r_deg_s``/``_a_deg_s``;
@@ -332,9 +348,12 @@ class Simulator:
         fast_log: bool = False,
         decimate: int = _SIM["decimate"],
         seed: int = 0,
+        course_steps: Optional[Sequence[Tuple[float, float]]] = None,
     ) -> Trajectory:
         """Simulate a course change to ``course_deg`` (deg, not wrapped: 350 turns 350°
-        to starboard) for ``duration`` s, in ``sea`` (None: calm water).
+        to starboard) for ``duration`` s, in ``sea`` (None: calm water); with
+        ``course_steps``, later course changes: ``[(20, 90), (50, 30)]`` commands 90° from
+        t = 20 s and 30° from t = 50 s.
 
         ``servo_disturbance``: the d2 bias per surface (rad/s²), or a dict with ``bias``,
         ``amplitude`` (rad/s²) and ``frequency`` (rad/s): d2 = bias + amplitude·sin(ω t).
@@ -362,6 +381,12 @@ class Simulator:
         seed : int, optional
             Keys the sensor noise of this run (MODEL.md §13; unused without ``sensors``):
             the same seed gives the same run. The sea's phases have their own seed.
+        course_steps : sequence of (float, float), optional
+            ``(t_s, course_deg)`` pairs: from the slow tick at t_s (s; one within 1e-9 of a
+            tick is that tick) the command is ``course_deg`` (deg, not wrapped), until the
+            next step. Times > 0, increasing and before ``duration``; at most
+            ``_core.MAX_COURSE_STEPS`` (16) steps. None: ``course_deg`` throughout. The
+            metrics compare with the command in force at each sample.
 
         Returns
         -------
@@ -371,7 +396,8 @@ class Simulator:
         Raises
         ------
         ValueError
-            When a value is out of range, or the log would not fit in memory.
+            When a value is out of range (a course step's error names it:
+            ``course_steps[1].t_s``), or the log would not fit in memory.
         TypeError
             When an argument has the wrong type.
         KeyboardInterrupt
@@ -380,6 +406,7 @@ class Simulator:
         if sea is not None and not isinstance(sea, Sea):
             raise TypeError(f"sea must be a fshv.Sea or None, got {type(sea).__name__}")
         course = course_rad(course_deg)  # degrees: the binding sees rad
+        steps = course_steps_deg(course_steps)
         if not isinstance(fast_log, (bool, np.bool_)):
             raise TypeError(f"fast_log must be a bool, got {fast_log!r}")
         if initial is not None and not isinstance(initial, Mapping):
@@ -399,8 +426,9 @@ class Simulator:
             decimate,
             bool(fast_log),
             seed,
+            course_steps_rad(steps),
         )
-        return Trajectory(d, float(course_deg), self.controller)
+        return Trajectory(d, float(course_deg), self.controller, steps)
 
     def __repr__(self) -> str:
         extra = []

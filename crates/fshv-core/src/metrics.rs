@@ -1,11 +1,23 @@
 //! Run metrics, accumulated tick by tick so that a batch needs no stored trajectory.
 //! Angles in degrees, times in seconds. Every metric uses the slow-rate samples of
-//! MODEL.md §9's logging rule, so it can be recomputed from a [`Log`](crate::sim::Log).
+//! MODEL.md §9's logging rule, so it can be recomputed from a [`Log`](crate::sim::Log)
+//! and the run's course commands.
+//!
+//! ψ_c below is the command in force at each sample: the run's `course`, and with
+//! [`CourseSteps`] the course of the last step whose t_s has come (the engine's rule,
+//! [`CourseSchedule`]), so every metric that compares with the command compares with
+//! the one the vessel was steering to at that sample.
 //!
 //! - heading error: ψ_d − ψ wrapped to [−180°, 180°) (tracking of the reference);
-//! - settling time: first sample time after which |ψ_c − ψ| stays within [`SETTLING_BAND_DEG`] (1°) of the
-//!   command (NaN if it is outside at the end);
-//! - steady-state heading error: rms of ψ_c − ψ over the last quarter of the run;
+//! - settling time: first sample time after which |ψ_c − ψ| stays within
+//!   [`SETTLING_BAND_DEG`] (1°) of the command (NaN if it is outside at the end); with
+//!   course steps, a sample at or after the last step's time: a step starts the settling
+//!   anew, and the time is still counted from t = 0 (subtract the last t_s for the time
+//!   the last manoeuvre took);
+//! - final heading error: ψ_c − ψ at the last sample, against the command then in force;
+//! - steady-state heading error: rms of ψ_c − ψ over the last quarter of the run, each
+//!   sample against the command in force at it (a step inside the last quarter brings its
+//!   turn into it);
 //! - the flap-limit metrics of MODEL.md §12 ([`LimitMetrics`], per servo substep: the
 //!   fast-rate log's samples after the first), after the twelve above;
 //! - seakeeping and autopilot measures, appended after those (slow samples unless said):
@@ -27,6 +39,7 @@
 //!   and `rejected_roll`/`_yaw`/`_roll_rate`/`_yaw_rate` (samples the slow estimator left
 //!   out, non-finite or gated); 0 when there is nothing to count.
 
+use crate::control::{CourseSchedule, CourseSteps};
 use crate::plant::flap_limits::{LimitMetrics, LIMIT_METRIC_NAMES};
 
 /// Start of the steady-state window as a fraction of the run: samples with
@@ -190,7 +203,10 @@ impl Metrics {
 /// Streaming accumulator of [`Metrics`].
 #[derive(Debug, Clone)]
 pub struct MetricsAcc {
+    /// ψ_c in force, rad.
     command: f64,
+    /// The course steps still to come.
+    schedule: CourseSchedule,
     steady_from: f64,
     n: usize,
     sum_e2: f64,
@@ -215,8 +231,16 @@ pub struct MetricsAcc {
 impl MetricsAcc {
     /// For a run towards `command` (rad) lasting `duration` (s).
     pub fn new(command: f64, duration: f64) -> Self {
+        Self::with_steps(command, &CourseSteps::NONE, 1.0, duration)
+    }
+
+    /// For a run towards `command` (rad), then each of `steps` in turn at ticks of
+    /// `slow_dt` (s, the engine's rule of when a step takes effect), lasting `duration`
+    /// (s).
+    pub fn with_steps(command: f64, steps: &CourseSteps, slow_dt: f64, duration: f64) -> Self {
         Self {
             command,
+            schedule: CourseSchedule::new(steps, slow_dt),
             steady_from: STEADY_WINDOW * duration,
             n: 0,
             sum_e2: 0.0,
@@ -251,6 +275,11 @@ impl MetricsAcc {
         delta_rate: [f64; 2],
         u_c: [f64; 2],
     ) {
+        if let Some(course) = self.schedule.switch(t) {
+            self.command = course;
+            // settling is judged after the last step: a step starts it anew
+            self.settled_since = None;
+        }
         let e = crate::real::wrap_pi(yaw_ref - yaw).to_degrees();
         self.n += 1;
         self.sum_e2 += e * e;

@@ -58,6 +58,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("BYTES_PER_SAMPLE", fshv_core::sim::BYTES_PER_SAMPLE)?;
     m.add("STEADY_WINDOW", fshv_core::metrics::STEADY_WINDOW)?;
     m.add("SETTLING_BAND_DEG", fshv_core::metrics::SETTLING_BAND_DEG)?;
+    m.add("MAX_COURSE_STEPS", fshv_core::control::MAX_COURSE_STEPS)?;
     m.add_function(wrap_pyfunction!(realistic::check_flap_limits, m)?)?;
     m.add_function(wrap_pyfunction!(realistic::check_sensors, m)?)?;
     m.add_function(wrap_pyfunction!(realistic::check_estimator, m)?)?;

@@ -4,14 +4,15 @@ use crate::error::*;
 use crate::interrupt::*;
 use crate::params::*;
 use crate::sea::*;
+use fshv_core::control::CourseSteps;
 use fshv_core::metrics::METRIC_NAMES;
 use fshv_core::sea::Components;
 use fshv_core::sim::{Column, Initial, Log, RunOptions, ServoDisturbance, Simulator};
 use numpy::ndarray::Array2;
 use numpy::{PyArray1, PyArray2};
-use pyo3::exceptions::PyValueError;
+use pyo3::exceptions::{PyTypeError, PyValueError};
 use pyo3::prelude::*;
-use pyo3::types::PyDict;
+use pyo3::types::{PyDict, PyString};
 
 /// d2 from a dict of its parts, or a (rudder, aileron) bias alone (None: no disturbance).
 pub(crate) fn disturbance_of(obj: Option<&Bound<'_, PyAny>>) -> PyResult<ServoDisturbance> {
@@ -24,6 +25,47 @@ pub(crate) fn disturbance_of(obj: Option<&Bound<'_, PyAny>>) -> PyResult<ServoDi
             ..base
         }),
     }
+}
+
+/// Course steps from a sequence of `(t_s, course)` pairs (s, rad; None: none); the core
+/// checks their values, naming the step (`course_steps[1].t_s`).
+pub(crate) fn course_steps_of(obj: Option<&Bound<'_, PyAny>>) -> PyResult<CourseSteps> {
+    let Some(obj) = obj.filter(|o| !o.is_none()) else {
+        return Ok(CourseSteps::NONE);
+    };
+    let not_pairs = || {
+        PyTypeError::new_err(format!(
+            "course_steps must be a sequence of (t_s, course) pairs, got {}",
+            short_repr(obj)
+        ))
+    };
+    if obj.is_instance_of::<PyString>() || obj.is_instance_of::<PyDict>() {
+        return Err(not_pairs());
+    }
+    let mut steps = Vec::new();
+    for (i, item) in obj.try_iter().map_err(|_| not_pairs())?.enumerate() {
+        let item = item?;
+        // a str iterates too, but is no pair
+        let pair = match item.is_instance_of::<PyString>() {
+            true => None,
+            false => item
+                .try_iter()
+                .ok()
+                .map(|it| it.collect::<PyResult<Vec<_>>>())
+                .transpose()?,
+        };
+        let Some([t, course]) = pair.as_deref() else {
+            return Err(PyTypeError::new_err(format!(
+                "course_steps[{i}] must be a (t_s, course) pair, got {}",
+                short_repr(&item)
+            )));
+        };
+        steps.push((
+            float_of(t, &format!("course_steps[{i}].t_s"))?,
+            float_of(course, &format!("course_steps[{i}].course"))?,
+        ));
+    }
+    CourseSteps::new(&steps).map_err(value_error)
 }
 
 pub(crate) fn initial_of(obj: Option<&Bound<'_, PyAny>>) -> PyResult<Initial> {
@@ -108,7 +150,8 @@ impl PySimulator {
     }
 
     /// One run; returns a dict of numpy arrays, metrics and the divergence outcome.
-    #[pyo3(signature = (course, duration, components = None, servo_disturbance = None, initial = None, decimate = None, fast_log = false, seed = None))]
+    /// `course_steps`: `(t_s, course)` pairs (s, rad), the later commands.
+    #[pyo3(signature = (course, duration, components = None, servo_disturbance = None, initial = None, decimate = None, fast_log = false, seed = None, course_steps = None))]
     #[allow(clippy::too_many_arguments)]
     fn run<'py>(
         &self,
@@ -121,6 +164,7 @@ impl PySimulator {
         decimate: Option<&Bound<'py, PyAny>>,
         fast_log: bool,
         seed: Option<&Bound<'py, PyAny>>,
+        course_steps: Option<&Bound<'py, PyAny>>,
     ) -> PyResult<Bound<'py, PyDict>> {
         let sea = match components.filter(|c| !c.is_none()) {
             Some(c) => components_of(c)?,
@@ -128,6 +172,7 @@ impl PySimulator {
         };
         let o = RunOptions {
             course: float_of(course, "course")?,
+            course_steps: course_steps_of(course_steps)?,
             duration: float_of(duration, "duration")?,
             disturbance: disturbance_of(servo_disturbance)?,
             initial: initial_of(initial)?,

@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import math
 import numbers
-from typing import Any, Mapping
+from typing import Any, Iterable, Mapping, Sequence, Tuple
 
 import numpy as np
 
@@ -46,10 +46,49 @@ def plain_values(x: Any) -> Any:
     return x
 
 
-def course_rad(value: Any, name: str = "course_deg") -> float:
-    """A course command in degrees, checked as the user gave it, in radians (the
-    binding's unit): an error names ``course_deg`` and the value in degrees."""
+def finite_deg(value: Any, name: str) -> float:
+    """An angle in degrees as a float, or an error naming ``name`` and the value in
+    degrees (a TypeError when not a real number, a ValueError when not finite)."""
     deg = real(name, value)
     if not math.isfinite(deg):
         raise ValueError(f"invalid {name} = {deg}: must be finite (deg)")
-    return math.radians(deg)
+    return deg
+
+
+def course_rad(value: Any, name: str = "course_deg") -> float:
+    """A course command in degrees, checked as the user gave it, in radians (the
+    binding's unit): an error names ``course_deg`` and the value in degrees."""
+    return math.radians(finite_deg(value, name))
+
+
+def course_steps_deg(value: Any, name: str = "course_steps") -> Tuple[Tuple[float, float], ...]:
+    """Course steps as the user gave them, ``(t_s, course_deg)`` pairs, checked for type
+    and for finite courses, as a tuple of float pairs (degrees: :func:`course_steps_rad`
+    gives the binding's radians). None is no step. The times' values (> 0, increasing,
+    before the end of the run) and the count (at most ``_core.MAX_COURSE_STEPS``) are
+    the core's to check, with errors naming ``course_steps[i].t_s``."""
+    if value is None:
+        return ()
+
+    def sequence(x: Any) -> bool:
+        return isinstance(x, Iterable) and not isinstance(x, (str, bytes, Mapping))
+
+    if not sequence(value):
+        raise TypeError(
+            f"{name} must be a sequence of (t_s, course_deg) pairs, got {type(value).__name__}"
+        )
+    steps = []
+    for i, step in enumerate(value):
+        pair = tuple(step) if sequence(step) else ()
+        if len(pair) != 2:
+            raise TypeError(f"{name}[{i}] must be a (t_s, course_deg) pair, got {step!r}")
+        t_s = real(f"{name}[{i}].t_s", pair[0])
+        steps.append((t_s, finite_deg(pair[1], f"{name}[{i}].course_deg")))
+    return tuple(steps)
+
+
+def course_steps_rad(steps_deg: Sequence[Tuple[float, float]]) -> Tuple[Tuple[float, float], ...]:
+    """Checked steps of :func:`course_steps_deg` with their courses in radians, converted
+    as :func:`course_rad` converts ``course_deg`` (so that a replay from the degrees is
+    the same run)."""
+    return tuple((t_s, math.radians(course)) for t_s, course in steps_deg)

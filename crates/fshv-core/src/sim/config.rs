@@ -1,7 +1,7 @@
 //! What defines a closed loop and a run (MODEL.md §9, §10): the configuration, the
 //! options of one run, the servo disturbance d2 of eq. (11), and the caps that bound a
 //! run's time and memory.
-use crate::control::{EstimatorParams, Gains, HoldKind};
+use crate::control::{CourseSteps, EstimatorParams, Gains, HoldKind};
 use crate::error::{check, Result};
 use crate::model::{Servo, Vessel};
 use crate::plant::flap_limits::FlapLimits;
@@ -274,8 +274,12 @@ crate::impl_fields!(Initial {
 /// What one run does.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct RunOptions {
-    /// Course command ψ_c, rad (not wrapped).
+    /// Course command ψ_c, rad (not wrapped): the command until the first of
+    /// `course_steps`, and throughout without them.
     pub course: f64,
+    /// Later course commands: after t_s seconds ψ_c becomes the step's course (none by
+    /// default). Each must come before the end of the run.
+    pub course_steps: CourseSteps,
     /// Simulated time, s.
     pub duration: f64,
     /// Servo disturbance d2.
@@ -294,6 +298,7 @@ impl Default for RunOptions {
     fn default() -> Self {
         Self {
             course: 0.0,
+            course_steps: CourseSteps::NONE,
             duration: 1.0,
             disturbance: ServoDisturbance::default(),
             initial: Initial::default(),

@@ -9,9 +9,9 @@ use super::{
     ControllerKind, Estimated, FastLog, Plant, RunOptions, Sample, SimConfig, Simulator, Stop,
 };
 use crate::control::{
-    cast2, CommandHold, Dob, FastOutput, FastParams, Gains, Reference, ReferenceModel, Rise,
-    RiseParams, ServoFeedback, SlowEstimator, SlowOutput, StateFeedback, StepFast, TurnLimits,
-    VesselMeasurement,
+    cast2, CommandHold, CourseSchedule, Dob, FastOutput, FastParams, Gains, Reference,
+    ReferenceModel, Rise, RiseParams, ServoFeedback, SlowEstimator, SlowOutput, StateFeedback,
+    StepFast, TurnLimits, VesselMeasurement,
 };
 use crate::error::Result;
 use crate::plant::flap_limits::LimitMetrics;
@@ -166,7 +166,10 @@ pub struct Engine<'a, T: Real = f64> {
     slow: Slow<T>,
     fast: Fast<T>,
     refm: ReferenceModel<T>,
+    /// ψ_c in force, rad.
     course: T,
+    /// The steps still to come of ψ_c (none: its next time is +∞, one comparison a tick).
+    schedule: CourseSchedule,
     /// The sensor model (None: the controllers see the states exactly).
     sensors: Option<Sensors>,
     /// No tick taken yet (the reference then starts at the first measured heading).
@@ -201,6 +204,7 @@ impl<'a, T: Real> Engine<'a, T> {
             fast,
             refm,
             course: c(o.course),
+            schedule: CourseSchedule::new(&o.course_steps, sim.cfg.slow_dt),
             sensors,
             first: true,
             u_c_stats: UcStats::default(),
@@ -247,6 +251,10 @@ impl<'a, T: Real> Engine<'a, T> {
     ) -> core::result::Result<(Sample, Option<Stop>), Stop> {
         let plant = &mut self.plant;
         let t = plant.tick_time();
+        if let Some(course) = self.schedule.switch(t) {
+            // the reference steps towards the command in force at t_k
+            self.course = c(course);
+        }
         let x = *plant.state();
         let truth = [x[0], x[1], x[2], x[3]];
         let measured = match self.sensors.as_mut() {

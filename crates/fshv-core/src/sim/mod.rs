@@ -120,6 +120,7 @@ impl Simulator {
             o.duration > 0.0,
             "finite and > 0 (s)",
         )?;
+        o.course_steps.before(o.duration)?;
         let n = ticks(o.duration, self.cfg.slow_dt);
         check(
             "duration",
@@ -212,7 +213,12 @@ impl Simulator {
                 rejected: Vec::with_capacity(cap),
             });
         }
-        let mut acc = MetricsAcc::new(o.course, n as f64 * self.cfg.slow_dt);
+        let mut acc = MetricsAcc::with_steps(
+            o.course,
+            &o.course_steps,
+            self.cfg.slow_dt,
+            n as f64 * self.cfg.slow_dt,
+        );
         for k in 0..=n {
             if k % CANCEL_EVERY == CANCEL_EVERY - 1 && cancel() {
                 return Err(Error::Cancelled);

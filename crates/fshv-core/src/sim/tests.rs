@@ -413,3 +413,5 @@ fn seakeeping_metrics_are_those_of_the_logged_arrays() {
     close(m.koyama_cost, j, "koyama");
     assert!(m.koyama_cost > 0.0 && m.rms_delta_rate_deg_s[0] > 0.0);
 }
+
+mod course_steps;
