@@ -286,6 +286,7 @@ fn benches(c: &mut Criterion) {
         }),
         uncertainty: u,
         course: 60f64.to_radians(),
+        course_steps: Default::default(),
         duration: 60.0,
         disturbance: Default::default(),
         seed: 1,

@@ -229,6 +229,7 @@ fn spec(cfg: SimConfig) -> BatchSpec {
             ..Default::default()
         },
         course: 1.0,
+        course_steps: Default::default(),
         duration: 2.0,
         disturbance: ServoDisturbance::default(),
         seed: 5,

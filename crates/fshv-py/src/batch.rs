@@ -164,6 +164,7 @@ pub(crate) fn batch_spec_of(obj: &Bound<'_, PyAny>) -> PyResult<BatchSpec> {
     let course = float_of(&need("course")?, "course")?;
     let duration = float_of(&need("duration")?, "duration")?;
     let mut spec = BatchSpec::new(config, course, duration);
+    spec.course_steps = course_steps_of(get(&d, "course_steps")?.as_ref())?;
     spec.sea = get(&d, "sea")?
         .map(|s| sea_distribution_of(&s))
         .transpose()?;

@@ -42,10 +42,15 @@ def _canonical(x: Any) -> str:
     return json.dumps(x, sort_keys=True, separators=(",", ":"))
 
 
-def specification(spec: Dict[str, Any], course_deg: float) -> Dict[str, Any]:
+def specification(
+    spec: Dict[str, Any],
+    course_deg: float,
+    course_steps_deg: Sequence[Tuple[float, float]] = (),
+) -> Dict[str, Any]:
     """What a store records and compares: the batch spec the Rust core runs (simulator
-    configuration, sea and plant draws, course, duration, servo disturbance, seed,
-    decimate), the course in degrees and ``keep``, as plain JSON values.
+    configuration, sea and plant draws, course and course steps, duration, servo
+    disturbance, seed, decimate), the course (and the steps, when there are) in degrees
+    and ``keep``, as plain JSON values.
 
     Parameters
     ----------
@@ -53,6 +58,9 @@ def specification(spec: Dict[str, Any], course_deg: float) -> Dict[str, Any]:
         The batch spec of :func:`fshv.monte_carlo` (``MonteCarloResult.spec``).
     course_deg : float
         The course command, deg.
+    course_steps_deg : sequence of (float, float), optional
+        The course steps as given, ``(t_s, course_deg)``: recorded (when there are any)
+        so that a loaded batch replays from the very degrees it ran.
 
     Returns
     -------
@@ -60,7 +68,11 @@ def specification(spec: Dict[str, Any], course_deg: float) -> Dict[str, Any]:
         JSON-ready; its canonical JSON is hashed into the manifest's ``spec_hash``.
     """
     keep = "trajectories" if spec["decimate"] > 0 else "metrics"
-    return _jsonable({"batch": spec, "course_deg": float(course_deg), "keep": keep})
+    d = {"batch": spec, "course_deg": float(course_deg), "keep": keep}
+    if course_steps_deg:
+        # only then: a batch without steps keeps the specification and hash it had
+        d["course_steps_deg"] = course_steps_deg
+    return _jsonable(d)
 
 
 def _differences(old: Any, new: Any, path: str = "") -> Iterator[Tuple[str, Any, Any]]:

@@ -18,7 +18,13 @@ import os
 from typing import Any, Dict, List, Mapping, Optional, Sequence, Tuple, Union
 
 from .. import _core
-from .._util.checks import course_rad, plain_values, positive_int
+from .._util.checks import (
+    course_rad,
+    course_steps_deg,
+    course_steps_rad,
+    plain_values,
+    positive_int,
+)
 from .._util.interrupt import latched
 from .._util.progress import Progress
 from ..model.distributions import SERVO_FIELDS, SeaDistribution, SwellDistribution, Uncertainty
@@ -81,6 +87,7 @@ def monte_carlo(
     decimate: Optional[int] = None,
     servo_disturbance: Union[None, Sequence[float], Mapping[str, Any]] = None,
     store: Union[None, str, "os.PathLike[str]"] = None,
+    course_steps: Optional[Sequence[Tuple[float, float]]] = None,
 ) -> "MonteCarloResult":
     """``n_runs`` closed-loop runs of ``simulator``, each a course change in a sea and with
     a plant drawn for that run.
@@ -135,6 +142,10 @@ def monte_carlo(
     store : path-like, optional
         A directory (created if needed) that keeps every finished chunk and that later
         calls resume from (needs pyarrow: ``pip install fshv[store]``).
+    course_steps : sequence of (float, float), optional
+        Later course commands of every run, ``(t_s, course_deg)`` pairs, as in
+        :meth:`Simulator.run`; part of the batch (its spec, its store's specification,
+        and each :meth:`MonteCarloResult.replay`). None: ``course_deg`` throughout.
 
     Returns
     -------
@@ -183,6 +194,7 @@ def monte_carlo(
     simulator = Simulator() if simulator is None else simulator
     if not isinstance(simulator, Simulator):
         raise TypeError(f"simulator must be a fshv.Simulator, got {type(simulator).__name__}")
+    steps = course_steps_deg(course_steps)
     spec = {
         "config": simulator.config(),
         "sea": None if sea is None else sea.to_dict(),
@@ -194,6 +206,10 @@ def monte_carlo(
         "seed": seed,
         "decimate": dec,
     }
+    if steps:
+        # only when given: a batch without steps keeps the spec (and the store's
+        # specification and hash) it had before steps existed
+        spec["course_steps"] = course_steps_rad(steps)
     _core.check_batch(spec)
     _check_memory(n_runs, duration, simulator.slow_dt, dec)
     if workers is None:
@@ -212,7 +228,7 @@ def monte_carlo(
     if store is not None:
         # everything that can fail for the store's sake (not writable, another batch, a
         # damaged part) fails here, before any run starts
-        st = _store.Store.open_for_batch(store, spec, float(course_deg), n_runs)
+        st = _store.Store.open_for_batch(store, spec, float(course_deg), n_runs, steps)
         try:
             parts = {int(p["index"][0]): p for p in st.read(n_runs)}
         except BaseException:
@@ -265,7 +281,7 @@ def monte_carlo(
         bar.close()
     ordered = [parts[a] for a in sorted(parts)]
     return MonteCarloResult._from_parts(
-        ordered, spec, simulator, float(course_deg), duration, sea, n_runs
+        ordered, spec, simulator, float(course_deg), duration, sea, n_runs, steps
     )
 
 

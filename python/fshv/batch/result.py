@@ -46,11 +46,17 @@ class MonteCarloResult:
     field, ``phase_seed``, and ``noise_seed`` when the simulator has sensors); ``metrics``: the :meth:`Trajectory.metrics` of every run, plus
     ``diverged`` (0/1); ``diverged_at`` (s, NaN when not) and ``diverged_reason``;
     ``trajectories`` with ``keep="trajectories"`` (decimated), else None.
+    ``course_deg`` and ``course_steps_deg`` (``(t_s, course_deg)`` pairs, empty without
+    steps) are every run's course commands, as given.
 
     ``run_index``: the run index of each row (``0..n`` for a batch; the runs present for
     a partial store read by :meth:`load`), and ``missing``: how many runs of the batch
     are not in it (0 but for such a store). :meth:`draw` and :meth:`replay` take run
     indices; the arrays, :meth:`row` and :meth:`to_pandas` rows are in run-index order."""
+
+    #: The batch's course steps (a class default: results pickled before steps existed
+    #: have none).
+    course_steps_deg: Tuple[Tuple[float, float], ...] = ()
 
     def __init__(
         self,
@@ -67,6 +73,7 @@ class MonteCarloResult:
         *,
         run_index: Optional[np.ndarray] = None,
         missing: int = 0,
+        course_steps_deg: Sequence[Tuple[float, float]] = (),
     ) -> None:
         self.params = params
         self.metrics = metrics
@@ -81,10 +88,12 @@ class MonteCarloResult:
         n = len(diverged_at)
         self.run_index = np.arange(n, dtype=np.uint64) if run_index is None else run_index
         self.missing = missing
+        if course_steps_deg:
+            self.course_steps_deg = tuple((float(t), float(c)) for t, c in course_steps_deg)
 
     @classmethod
     def _from_parts(
-        cls, parts, spec, simulator, course_deg, duration, sea, n_runs
+        cls, parts, spec, simulator, course_deg, duration, sea, n_runs, course_steps_deg=()
     ) -> "MonteCarloResult":
         empty_m = {k: np.empty(0) for k in METRIC_NAMES + ("diverged",)}
         metrics = _concat(parts, "metrics", empty_m)
@@ -99,7 +108,7 @@ class MonteCarloResult:
         trajs = None
         if spec["decimate"] > 0:
             trajs = [
-                Trajectory(d, course_deg, simulator.controller)
+                Trajectory(d, course_deg, simulator.controller, tuple(course_steps_deg))
                 for p in parts
                 for d in p["trajectories"]
             ]
@@ -115,6 +124,7 @@ class MonteCarloResult:
             duration,
             sea,
             run_index=index,
+            course_steps_deg=course_steps_deg,
         )
 
     @classmethod
@@ -152,7 +162,10 @@ class MonteCarloResult:
                 f"store manifest {st.root / _store.MANIFEST} holds a batch this fshv cannot rebuild: {e}"
             ) from None
         n = st.manifest["n_runs"]
-        res = cls._from_parts(st.read(), spec, sim, d["course_deg"], spec["duration"], sea, None)
+        steps = tuple(tuple(s) for s in d.get("course_steps_deg", ()))
+        res = cls._from_parts(
+            st.read(), spec, sim, d["course_deg"], spec["duration"], sea, None, steps
+        )
         res.missing = n - st.stored(n)
         return res
 
@@ -178,7 +191,7 @@ class MonteCarloResult:
             Without pyarrow (``pip install fshv[store]``).
         """
         n = len(self) + self.missing
-        st = _store.Store.open_for_batch(path, self.spec, self.course_deg, n)
+        st = _store.Store.open_for_batch(path, self.spec, self.course_deg, n, self.course_steps_deg)
         with _store.writing(st, n):
             for part in _store.result_parts(self, st.missing_ranges(n)):
                 st.write(part)
@@ -305,9 +318,9 @@ class MonteCarloResult:
         return i, pos
 
     def replay(self, i: int, **run_options: Any) -> Trajectory:
-        """Run ``i`` again with full logging through the plain :meth:`Simulator.run`: its
-        metrics equal the batch row exactly. ``run_options`` go to :meth:`Simulator.run`
-        (e.g. ``fast_log=True``)."""
+        """Run ``i`` again with full logging through the plain :meth:`Simulator.run`, with
+        the batch's course and course steps: its metrics equal the batch row exactly.
+        ``run_options`` go to :meth:`Simulator.run` (e.g. ``fast_log=True``)."""
         d = self.draw(i)
         sim = self.simulator.replace(
             plant_vessel=Vessel(**d["plant_vessel"]), plant_servo=Servo(**d["plant_servo"])
@@ -344,7 +357,7 @@ class MonteCarloResult:
             self.duration,
             sea=sea,
             servo_disturbance=d["servo_disturbance"],
-            **{"seed": d["noise_seed"], **run_options},
+            **{"seed": d["noise_seed"], "course_steps": self.course_steps_deg, **run_options},
         )
 
     def row(self, i: int) -> Dict[str, float]:

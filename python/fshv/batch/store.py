@@ -144,7 +144,12 @@ class Store:
 
     @classmethod
     def open_for_batch(
-        cls, path: "os.PathLike[str] | str", spec: Dict[str, Any], course_deg: float, n_runs: int
+        cls,
+        path: "os.PathLike[str] | str",
+        spec: Dict[str, Any],
+        course_deg: float,
+        n_runs: int,
+        course_steps_deg: Sequence[Tuple[float, float]] = (),
     ) -> "Store":
         """Creates the store, or opens it to resume the same batch: checks the layout, the
         fshv version and the specification (refused with :class:`StoreMismatchError`
@@ -157,7 +162,7 @@ class Store:
             root.mkdir(parents=True, exist_ok=True)
         except OSError as e:
             raise type(e)(e.errno, f"cannot create the store directory {root}: {e.strerror}") from e
-        desc = specification(spec, course_deg)
+        desc = specification(spec, course_deg, course_steps_deg)
         layout = _layout(spec)
         st: Optional[Store] = None
         lock = cls._lock(root)

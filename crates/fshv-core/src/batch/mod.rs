@@ -35,6 +35,7 @@ pub use distributions::{
     Distribution, SeaDistribution, SeaSpectrum, SeaSpreading, SwellDistribution, Uncertainty,
 };
 
+use crate::control::CourseSteps;
 use crate::error::{check, Error, Result};
 use crate::metrics::Metrics;
 use crate::model::{Servo, Vessel, AILERON, RUDDER};
@@ -74,6 +75,8 @@ pub struct BatchSpec {
     pub uncertainty: Uncertainty,
     /// Course command, rad.
     pub course: f64,
+    /// Later course commands of every run ([`RunOptions::course_steps`]; none by default).
+    pub course_steps: CourseSteps,
     /// Simulated time per run, s.
     pub duration: f64,
     /// Servo disturbance of every run (the drawn bias adds to its bias).
@@ -172,11 +175,12 @@ pub struct RunOutcome {
 impl BatchSpec {
     /// The keys of the Python batch-spec dict (`servo_disturbance` is
     /// [`disturbance`](Self::disturbance)).
-    pub const KEYS: [&'static str; 8] = [
+    pub const KEYS: [&'static str; 9] = [
         "config",
         "sea",
         "uncertainty",
         "course",
+        "course_steps",
         "duration",
         "servo_disturbance",
         "seed",
@@ -191,6 +195,7 @@ impl BatchSpec {
             sea: None,
             uncertainty: Uncertainty::default(),
             course,
+            course_steps: CourseSteps::NONE,
             duration,
             disturbance: ServoDisturbance::default(),
             seed: DEFAULT_SEED,
@@ -243,6 +248,7 @@ impl BatchSpec {
     fn options(&self, disturbance: ServoDisturbance, noise_seed: u64) -> RunOptions {
         RunOptions {
             course: self.course,
+            course_steps: self.course_steps,
             duration: self.duration,
             disturbance,
             decimate: self.decimate,

@@ -26,6 +26,7 @@ fn spec() -> BatchSpec {
         }),
         uncertainty: u,
         course: 60f64.to_radians(),
+        course_steps: Default::default(),
         duration: 5.0,
         disturbance: ServoDisturbance::default(),
         seed: 7,
@@ -117,11 +118,62 @@ fn plain_run(s: &BatchSpec, d: &Draw, sea: &Components) -> Log {
     };
     let opts = RunOptions {
         course: s.course,
+        course_steps: s.course_steps,
         duration: s.duration,
         disturbance: d.disturbance,
         ..Default::default()
     };
     Simulator::new(cfg).unwrap().run(&opts, sea).unwrap()
+}
+
+#[test]
+fn a_batch_with_course_steps_runs_them_in_every_run() {
+    let steps = crate::control::CourseSteps::new(&[(2.0, -0.3), (3.5, 0.2)]).unwrap();
+    let s = BatchSpec {
+        course_steps: steps,
+        decimate: 1,
+        ..spec()
+    };
+    let out = run_range(&s, 0..3, 2).unwrap();
+    assert_eq!(bits(&out), bits(&run_range(&s, 0..3, 1).unwrap()));
+    let plain = run_range(
+        &BatchSpec {
+            decimate: 1,
+            ..spec()
+        },
+        0..3,
+        1,
+    )
+    .unwrap();
+    for (o, p) in out.iter().zip(&plain) {
+        let d = s.draw(o.index);
+        // the same draws; the runs part at the first step's tick (t = 2 s, sample 200)
+        assert_eq!(d, spec().draw(o.index));
+        let (yaw, base) = (
+            &o.log.as_ref().unwrap().yaw_ref,
+            &p.log.as_ref().unwrap().yaw_ref,
+        );
+        assert_eq!(yaw[..=200], base[..=200]);
+        assert_ne!(yaw[201], base[201]);
+        let sea = s.components(&d).unwrap();
+        let log = plain_run(&s, &d, &sea);
+        assert_eq!(
+            log.metrics.to_array().map(f64::to_bits),
+            o.metrics.to_array().map(f64::to_bits)
+        );
+    }
+    // a step at the end of the batch's runs is refused before any run
+    let late = crate::control::CourseSteps::new(&[(5.0, 0.1)]).unwrap();
+    let e = run_range(
+        &BatchSpec {
+            course_steps: late,
+            ..spec()
+        },
+        0..1,
+        1,
+    )
+    .unwrap_err();
+    assert!(e.to_string().starts_with("invalid course_steps[0].t_s = 5"));
 }
 
 #[test]
