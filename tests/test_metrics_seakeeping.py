@@ -50,15 +50,17 @@ def test_each_metric_is_that_of_the_log(run):
 def test_new_names_come_after_the_old_ones():
     names = list(fshv.METRIC_NAMES)
     assert names[:2] == ["rms_heading_error_deg", "max_heading_error_deg"]
-    # MODEL.md §18's counts, the newest
-    assert names[-5:] == [
+    # the flap activity of both surfaces, the newest
+    assert names[-1] == "rms_delta_rate_deg_s"
+    # MODEL.md §18's counts, before it
+    assert names[-6:-1] == [
         "held_ticks_slow",
         "rejected_roll",
         "rejected_yaw",
         "rejected_roll_rate",
         "rejected_yaw_rate",
     ]
-    assert names[-17:-5] == [
+    assert names[-18:-6] == [
         "rms_roll_rate_deg_s",
         "max_roll_rate_deg_s",
         "rms_delta_rate_r_deg_s",

@@ -172,7 +172,10 @@ class Trajectory:
         usually quoted with Koyama's (1967) criterion; no roll term, weight 0 in Rust's
         ``KOYAMA_ROLL_WEIGHT``); ``rms_u_c_fast_r``/``_a`` (rms u_c over every fast
         substep: the control energy; ``rms_u_c_r`` samples each tick's first u_c, which
-        under the zero-order hold is the peak of its spike, MODEL.md §15); plus
+        under the zero-order hold is the peak of its spike, MODEL.md §15); the faults' counts
+        ``held_ticks_slow`` and ``rejected_roll``/``_yaw``/``_roll_rate``/``_yaw_rate``
+        (MODEL.md §18); ``rms_delta_rate_deg_s``, the flap activity of both surfaces,
+        √((``rms_delta_rate_r_deg_s``² + ``rms_delta_rate_a_deg_s``²)/2); plus
         ``diverged`` (0/1)."""
         m = dict(self._metrics)
         m["diverged"] = float(self.diverged)

@@ -34,10 +34,14 @@
 //!   Hydrodynamics and Motion Control*, ch. 12); `rms_u_c_fast_r`/`_a` (rms u_c over
 //!   *every* fast substep: the control energy of the paper's claim 4b, which `rms_u_c_r`
 //!   from each tick's first u_c overstates under a zero-order hold, MODEL.md §15);
-//! - the faults' counts of MODEL.md §18, last: `held_ticks_slow` (ticks whose faulty
+//! - the faults' counts of MODEL.md §18: `held_ticks_slow` (ticks whose faulty
 //!   sample the slow controller refused, holding its last δ_cmd; without an estimator)
 //!   and `rejected_roll`/`_yaw`/`_roll_rate`/`_yaw_rate` (samples the slow estimator left
-//!   out, non-finite or gated); 0 when there is nothing to count.
+//!   out, non-finite or gated); 0 when there is nothing to count;
+//! - last, `rms_delta_rate_deg_s`, the flap activity of both surfaces:
+//!   √((rms_delta_rate_r_deg_s² + rms_delta_rate_a_deg_s²)/2), the rms of δ̇ over both
+//!   surfaces' slow samples (each metric is appended at the end, so that every older
+//!   column keeps its position).
 
 use crate::control::{CourseSchedule, CourseSteps};
 use crate::plant::flap_limits::{LimitMetrics, LIMIT_METRIC_NAMES};
@@ -64,9 +68,13 @@ pub const KOYAMA_LAMBDA: f64 = 0.1;
 /// in Python as `koyama_cost + λ_φ · rms_roll_deg²`.
 pub const KOYAMA_ROLL_WEIGHT: f64 = 0.0;
 
+/// How many metrics a run has.
+pub const N_METRICS: usize = 36;
+
 /// Names of the metrics, in [`Metrics::to_array`] order ([`LIMIT_METRIC_NAMES`] from the
-/// 13th, then the seakeeping and autopilot measures).
-pub const METRIC_NAMES: [&str; 35] = [
+/// 13th, then the seakeeping and autopilot measures, the faults' counts, and the newest
+/// last).
+pub const METRIC_NAMES: [&str; N_METRICS] = [
     "rms_heading_error_deg",
     "max_heading_error_deg",
     "rms_roll_deg",
@@ -102,6 +110,7 @@ pub const METRIC_NAMES: [&str; 35] = [
     "rejected_yaw",
     "rejected_roll_rate",
     "rejected_yaw_rate",
+    "rms_delta_rate_deg_s",
 ];
 
 /// The metrics of one run.
@@ -158,7 +167,7 @@ pub struct Metrics {
 
 impl Metrics {
     /// Values in [`METRIC_NAMES`] order.
-    pub fn to_array(&self) -> [f64; 35] {
+    pub fn to_array(&self) -> [f64; N_METRICS] {
         let l = self.limits.to_array();
         [
             self.rms_heading_error_deg,
@@ -196,7 +205,16 @@ impl Metrics {
             self.rejected[1],
             self.rejected[2],
             self.rejected[3],
+            self.rms_delta_rate_both_deg_s(),
         ]
+    }
+
+    /// `rms_delta_rate_deg_s`: the rms flap rate over both surfaces' slow samples,
+    /// √((δ̇_R,rms² + δ̇_A,rms²)/2), deg/s (derived, so that it is never out of step with the
+    /// two it is made of).
+    pub fn rms_delta_rate_both_deg_s(&self) -> f64 {
+        let [r, a] = self.rms_delta_rate_deg_s;
+        ((r * r + a * a) / 2.0).sqrt()
     }
 }
 

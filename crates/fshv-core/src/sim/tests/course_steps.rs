@@ -115,6 +115,12 @@ fn the_metrics_compare_with_the_command_in_force() {
     // each step turned the vessel: its heading passed near every command
     let near = |c: f64| log.yaw.iter().any(|&y| (deg(y) - c).abs() < 1.0);
     assert!(near(30.0) && near(-20.0) && near(10.0));
+    let [r, a] = m.rms_delta_rate_deg_s;
+    close(
+        m.to_array()[35],
+        ((r * r + a * a) / 2.0).sqrt(),
+        "rms_delta_rate_deg_s",
+    );
 }
 
 #[test]
