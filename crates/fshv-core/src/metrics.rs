@@ -1,11 +1,23 @@
 //! Run metrics, accumulated tick by tick so that a batch needs no stored trajectory.
 //! Angles in degrees, times in seconds. Every metric uses the slow-rate samples of
-//! MODEL.md §9's logging rule, so it can be recomputed from a [`Log`](crate::sim::Log).
+//! MODEL.md §9's logging rule, so it can be recomputed from a [`Log`](crate::sim::Log)
+//! and the run's course commands.
+//!
+//! ψ_c below is the command in force at each sample: the run's `course`, and with
+//! [`CourseSteps`] the course of the last step whose t_s has come (the engine's rule,
+//! [`CourseSchedule`]), so every metric that compares with the command compares with
+//! the one the vessel was steering to at that sample.
 //!
 //! - heading error: ψ_d − ψ wrapped to [−180°, 180°) (tracking of the reference);
-//! - settling time: first sample time after which |ψ_c − ψ| stays within [`SETTLING_BAND_DEG`] (1°) of the
-//!   command (NaN if it is outside at the end);
-//! - steady-state heading error: rms of ψ_c − ψ over the last quarter of the run;
+//! - settling time: first sample time after which |ψ_c − ψ| stays within
+//!   [`SETTLING_BAND_DEG`] (1°) of the command (NaN if it is outside at the end); with
+//!   course steps, a sample at or after the last step's time: a step starts the settling
+//!   anew, and the time is still counted from t = 0 (subtract the last t_s for the time
+//!   the last manoeuvre took);
+//! - final heading error: ψ_c − ψ at the last sample, against the command then in force;
+//! - steady-state heading error: rms of ψ_c − ψ over the last quarter of the run, each
+//!   sample against the command in force at it (a step inside the last quarter brings its
+//!   turn into it);
 //! - the flap-limit metrics of MODEL.md §12 ([`LimitMetrics`], per servo substep: the
 //!   fast-rate log's samples after the first), after the twelve above;
 //! - seakeeping and autopilot measures, appended after those (slow samples unless said):
@@ -22,11 +34,16 @@
 //!   Hydrodynamics and Motion Control*, ch. 12); `rms_u_c_fast_r`/`_a` (rms u_c over
 //!   *every* fast substep: the control energy of the paper's claim 4b, which `rms_u_c_r`
 //!   from each tick's first u_c overstates under a zero-order hold, MODEL.md §15);
-//! - the faults' counts of MODEL.md §18, last: `held_ticks_slow` (ticks whose faulty
+//! - the faults' counts of MODEL.md §18: `held_ticks_slow` (ticks whose faulty
 //!   sample the slow controller refused, holding its last δ_cmd; without an estimator)
 //!   and `rejected_roll`/`_yaw`/`_roll_rate`/`_yaw_rate` (samples the slow estimator left
-//!   out, non-finite or gated); 0 when there is nothing to count.
+//!   out, non-finite or gated); 0 when there is nothing to count;
+//! - last, `rms_delta_rate_deg_s`, the flap activity of both surfaces:
+//!   √((rms_delta_rate_r_deg_s² + rms_delta_rate_a_deg_s²)/2), the rms of δ̇ over both
+//!   surfaces' slow samples (each metric is appended at the end, so that every older
+//!   column keeps its position).
 
+use crate::control::{CourseSchedule, CourseSteps};
 use crate::plant::flap_limits::{LimitMetrics, LIMIT_METRIC_NAMES};
 
 /// Start of the steady-state window as a fraction of the run: samples with
@@ -51,9 +68,13 @@ pub const KOYAMA_LAMBDA: f64 = 0.1;
 /// in Python as `koyama_cost + λ_φ · rms_roll_deg²`.
 pub const KOYAMA_ROLL_WEIGHT: f64 = 0.0;
 
+/// How many metrics a run has.
+pub const N_METRICS: usize = 36;
+
 /// Names of the metrics, in [`Metrics::to_array`] order ([`LIMIT_METRIC_NAMES`] from the
-/// 13th, then the seakeeping and autopilot measures).
-pub const METRIC_NAMES: [&str; 35] = [
+/// 13th, then the seakeeping and autopilot measures, the faults' counts, and the newest
+/// last).
+pub const METRIC_NAMES: [&str; N_METRICS] = [
     "rms_heading_error_deg",
     "max_heading_error_deg",
     "rms_roll_deg",
@@ -89,6 +110,7 @@ pub const METRIC_NAMES: [&str; 35] = [
     "rejected_yaw",
     "rejected_roll_rate",
     "rejected_yaw_rate",
+    "rms_delta_rate_deg_s",
 ];
 
 /// The metrics of one run.
@@ -145,7 +167,7 @@ pub struct Metrics {
 
 impl Metrics {
     /// Values in [`METRIC_NAMES`] order.
-    pub fn to_array(&self) -> [f64; 35] {
+    pub fn to_array(&self) -> [f64; N_METRICS] {
         let l = self.limits.to_array();
         [
             self.rms_heading_error_deg,
@@ -183,14 +205,26 @@ impl Metrics {
             self.rejected[1],
             self.rejected[2],
             self.rejected[3],
+            self.rms_delta_rate_both_deg_s(),
         ]
+    }
+
+    /// `rms_delta_rate_deg_s`: the rms flap rate over both surfaces' slow samples,
+    /// √((δ̇_R,rms² + δ̇_A,rms²)/2), deg/s (derived, so that it is never out of step with the
+    /// two it is made of).
+    pub fn rms_delta_rate_both_deg_s(&self) -> f64 {
+        let [r, a] = self.rms_delta_rate_deg_s;
+        ((r * r + a * a) / 2.0).sqrt()
     }
 }
 
 /// Streaming accumulator of [`Metrics`].
 #[derive(Debug, Clone)]
 pub struct MetricsAcc {
+    /// ψ_c in force, rad.
     command: f64,
+    /// The course steps still to come.
+    schedule: CourseSchedule,
     steady_from: f64,
     n: usize,
     sum_e2: f64,
@@ -215,8 +249,16 @@ pub struct MetricsAcc {
 impl MetricsAcc {
     /// For a run towards `command` (rad) lasting `duration` (s).
     pub fn new(command: f64, duration: f64) -> Self {
+        Self::with_steps(command, &CourseSteps::NONE, 1.0, duration)
+    }
+
+    /// For a run towards `command` (rad), then each of `steps` in turn at ticks of
+    /// `slow_dt` (s, the engine's rule of when a step takes effect), lasting `duration`
+    /// (s).
+    pub fn with_steps(command: f64, steps: &CourseSteps, slow_dt: f64, duration: f64) -> Self {
         Self {
             command,
+            schedule: CourseSchedule::new(steps, slow_dt),
             steady_from: STEADY_WINDOW * duration,
             n: 0,
             sum_e2: 0.0,
@@ -251,6 +293,11 @@ impl MetricsAcc {
         delta_rate: [f64; 2],
         u_c: [f64; 2],
     ) {
+        if let Some(course) = self.schedule.switch(t) {
+            self.command = course;
+            // settling is judged after the last step: a step starts it anew
+            self.settled_since = None;
+        }
         let e = crate::real::wrap_pi(yaw_ref - yaw).to_degrees();
         self.n += 1;
         self.sum_e2 += e * e;
