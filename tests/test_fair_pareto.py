@@ -49,22 +49,85 @@ def test_fair_json_has_the_issues_fields(study, tmp_path):
     both = np.vstack([d["rise_dob"]["front"], d["state_feedback"]["front"]])
     np.testing.assert_allclose(d["reference_point"], 1.1 * both.max(axis=0), rtol=1e-15)
     diff = d["hypervolume_difference"]
-    assert diff["ci_low"] <= diff["ci_high"] and {"mean", "ci_low", "ci_high"} <= set(diff)
-    assert diff["estimate"] == pytest.approx(
+    assert diff["ci_low"] <= diff["ci_high"] and (diff["a"], diff["b"]) == (
+        "rise_dob",
+        "state_feedback",
+    )
+    assert diff["mean"] == pytest.approx(
         d["rise_dob"]["hypervolume"]["value"] - d["state_feedback"]["hypervolume"]["value"]
     )
     for key in ("rise_over_baseline", "baseline_over_rise"):
         assert 0.0 <= d["coverage"][key] <= 1.0
-    assert d["budget"] == {"population": 6, "generations": 2, "draws": 2, "fresh": 6, "trials": 12}
+    assert d["budget"] == {"population": 8, "generations": 2, "draws": 2, "fresh": 8, "trials": 16}
     half = d["hypervolume_at_half_budget"]
-    assert {"rise_dob", "state_feedback", "converged"} <= set(half)
+    ratios = [half[c]["ratio_to_full"] for c in ("rise_dob", "state_feedback")]
+    assert d["converged"]["value"] == all(r >= 0.95 for r in ratios)
     assert d["elapsed_s"] > 0 and isinstance(d["verdict"], str) and d["verdict"]
 
 
-def test_the_fronts_are_the_fresh_draws_statistics(study):
+def test_the_knee_is_nearest_the_utopia_point_over_both_fronts(study):
+    both = np.vstack([f.objectives for f in study.fronts.values()])
+    lo, hi = both.min(axis=0), both.max(axis=0)
     for f in study.fronts.values():
-        assert f.per_draw.shape == (len(f.gains), 6, 3)
-        np.testing.assert_array_equal(f.objectives, np.percentile(f.per_draw, 95, axis=1))
+        scaled = (f.objectives - lo) / np.where(hi > lo, hi - lo, 1.0)
+        assert f.knee == int(np.argmin(np.linalg.norm(scaled, axis=1)))
+
+
+def test_the_coverage_is_of_the_fresh_fronts(study):
+    from fshv.stats import coverage, nondominated
+
+    a, b = (study.fronts[c].objectives for c in ("rise_dob", "state_feedback"))
+    assert nondominated(a).all() and nondominated(b).all()  # the fresh draws' own fronts
+    assert study.coverage["rise_over_baseline"] == coverage(a, b)
+    assert study.coverage["baseline_over_rise"] == coverage(b, a)
+
+
+def test_the_fronts_are_the_tuners_statistics_on_the_fresh_draws(study):
+    """A member's front values are what fshv.tune's Statistic gives of a batch of it on
+    the fresh draws (the same for both controllers): nothing of the study's own."""
+    from fshv.tuning import Statistic
+
+    draws = fshv.studies.default_draws()
+    for c, f in study.fronts.items():
+        sim = fshv.Simulator(controller=c)
+        sim = sim.replace(gains=fshv.tuning.apply_gains(sim.gains, f.gains[0]))
+        r = fshv.monte_carlo(
+            8, SUITE, simulator=sim, seed=study.fresh_seed, progress=False, **draws
+        )
+        assert f.objectives[0].tolist() == [Statistic(o)(r) for o in OBJECTIVES]
+        assert f.per_draw.shape == (len(f.gains), 8, 3)
+
+
+def test_the_readout_and_the_verdict_on_hand_made_fronts():
+    from fshv.stats import hypervolume_difference_ci
+    from fshv.studies.fair_pareto import _readout, _verdict
+    from fshv.studies.fronts import Front
+
+    def front(c, objs, knee):
+        o = np.array(objs, float)
+        return Front(c, [{}] * len(o), o, o[:, None, :].repeat(3, axis=1), o, {}, knee)
+
+    # rise_dob: better heading and roll but busier flaps; the baseline reaches calmer flaps
+    fr = front("rise_dob", [[0.1, 0.2, 5.0], [0.05, 0.1, 9.0]], 0)
+    fb = front("state_feedback", [[0.4, 1.0, 2.0], [0.3, 0.8, 6.0]], 1)
+    fronts = {"rise_dob": fr, "state_feedback": fb}
+    r = _readout(fronts, OBJECTIVES)
+    at_b = r["rise_dob_at_state_feedback_knee"]  # within the baseline knee's 6.0
+    assert at_b["activity_limit"] == 6.0 and at_b["members_within"] == 1
+    assert at_b["best"][OBJECTIVES[0]] == {"member": 0, "objectives": [0.1, 0.2, 5.0]}
+    at_r = r["state_feedback_at_rise_dob_knee"]  # within rise_dob's knee's 5.0
+    assert at_r["members_within"] == 1 and at_r["best"][OBJECTIVES[1]]["member"] == 0
+    diff = hypervolume_difference_ci(fr.per_draw, fb.per_draw, [1.0, 2.0, 10.0], n_boot=100)
+    text = _verdict(
+        fronts, diff, {"rise_over_baseline": 0.5, "baseline_over_rise": 0.0}, r, True, OBJECTIVES
+    )
+    assert text.startswith("The rise_dob front covers more")
+    assert "Only state_feedback's front reaches p95:rms_delta_rate_deg_s below 5" in text
+    assert "its best p95:rms_heading_error_deg is 0.1, lower than the knee's 0.3" in text
+    assert "may not have converged" not in text
+    assert "may not have converged" in _verdict(
+        fronts, diff, {"rise_over_baseline": 0.5, "baseline_over_rise": 0.0}, r, False, OBJECTIVES
+    )
 
 
 def test_the_same_seed_gives_identical_fronts(study):
@@ -78,8 +141,10 @@ def test_the_same_seed_gives_identical_fronts(study):
 
 
 def test_one_front_on_two_disjoint_fresh_draws_differs_by_nothing_but_noise(study):
-    """The null case of the CI, on the study's own front and runs: rise_dob's members run
-    on two disjoint sets of fresh draws (two seeds' streams) of the same distribution."""
+    """The null case of the CI on the study's own front and runs: rise_dob's members on
+    two disjoint sets of fresh draws (two seeds' streams) of the same distribution. A
+    95 % interval contains 0 in 4 or 5 of 5 such pairs with probability 0.977; a biased or
+    too narrow interval would not."""
     f = study.fronts["rise_dob"]
     sim = fshv.Simulator(controller="rise_dob")
     draws = fshv.studies.default_draws()
@@ -88,7 +153,7 @@ def test_one_front_on_two_disjoint_fresh_draws_differs_by_nothing_but_noise(stud
         out = []
         for g in f.gains:
             r = fshv.monte_carlo(
-                24,
+                48,
                 SUITE,
                 simulator=sim.replace(gains=fshv.tuning.apply_gains(sim.gains, g)),
                 seed=seed,
@@ -98,10 +163,13 @@ def test_one_front_on_two_disjoint_fresh_draws_differs_by_nothing_but_noise(stud
             out.append(np.stack([r.metrics[o.split(":")[1]] for o in OBJECTIVES], axis=1))
         return np.array(out)
 
-    a, b = values(101), values(202)
-    ref = reference_point(np.percentile(a, 95, axis=1), np.percentile(b, 95, axis=1))
-    d = hypervolume_difference_ci(a, b, ref, n_boot=400)
-    assert d.ci_low <= 0.0 <= d.ci_high
+    contained = 0
+    for k in range(5):
+        a, b = values(1000 + k), values(2000 + k)
+        ref = reference_point(np.percentile(a, 95, axis=1), np.percentile(b, 95, axis=1))
+        d = hypervolume_difference_ci(a, b, ref, n_boot=1000)
+        contained += d.ci_low <= 0.0 <= d.ci_high
+    assert contained >= 4
 
 
 def test_the_cli_writes_the_study(tmp_path, capsys, monkeypatch):
@@ -114,7 +182,8 @@ def test_the_cli_writes_the_study(tmp_path, capsys, monkeypatch):
     real = fp.fair_pareto
 
     def small(simulator, **kw):
-        seen["simulator"], seen["draws"] = simulator, {k: kw[k] for k in ("sea", "uncertainty")}
+        seen["simulator"] = simulator
+        seen["draws"] = {k: kw[k] for k in ("sea", "uncertainty", "servo_disturbance")}
         return real(simulator, **{**kw, "suite": SUITE})
 
     monkeypatch.setattr(fp, "fair_pareto", small)
@@ -124,9 +193,10 @@ def test_the_cli_writes_the_study(tmp_path, capsys, monkeypatch):
     sc = fshv.Scenario.builtin("realistic")
     # the Simulator the command builds is the scenario's
     assert seen["simulator"].config() == sc.simulator().config()
-    assert seen["draws"] == {"sea": sc.sea, "uncertainty": sc.uncertainty} or (
-        seen["draws"]["sea"].to_dict() == sc.sea.to_dict()
-    )
+    assert seen["draws"]["sea"].to_dict() == sc.sea.to_dict()
+    u = seen["draws"]["uncertainty"]
+    assert (u is None and sc.uncertainty is None) or u.to_dict() == sc.uncertainty.to_dict()
+    assert seen["draws"]["servo_disturbance"] == sc.servo_disturbance
     assert (out / "fair.json").exists() and "fshv study fair --budget quick" in (
         out / "report.md"
     ).read_text()

@@ -8,7 +8,12 @@ import pytest
 import fshv
 from fshv.manoeuvres import STANDARD, Manoeuvre, Suite
 
-SEA = fshv.SeaDistribution(hs=(0.5, 2.5), n_components=20)
+SEA = fshv.SeaDistribution(
+    hs=(0.5, 2.5),
+    n_components=20,
+    spreading=("cos2s", (2.0, 20.0)),
+    swell=fshv.SwellDistribution(hs=(0.3, 0.8), tp=(10.0, 14.0)),
+)
 SMALL = Suite(
     [
         Manoeuvre("keep_beam", 8.0, wave_heading_deg=90.0, weight=1.0),
@@ -54,7 +59,17 @@ def test_every_item_runs_on_the_same_draws(result):
                 d0["phase_seed"],
                 d0["noise_seed"],
             )
-            assert d["plant_vessel"] == d0["plant_vessel"]
+            for k in ("plant_vessel", "plant_servo", "servo_disturbance", "spreading"):
+                assert d[k] == d0[k], k
+            # the swell drawn relative to the wind sea turns with it, the rest is the draw's
+            sw, sw0 = d["swell"], d0["swell"]
+            assert (sw["hs"], sw["tp"], sw["phase_seed"]) == (
+                sw0["hs"],
+                sw0["tp"],
+                sw0["phase_seed"],
+            )
+            offset = (sw["direction_deg"] - d["direction_deg"]) % 360.0
+            assert offset == pytest.approx((sw0["direction_deg"] - d0["direction_deg"]) % 360.0)
     # course keeping fixes β (μ = ψ_c − β), the turn takes the draw's direction
     assert np.all(result.items["keep_beam"].params["direction_deg"] == 270.0)
     assert np.all(result.items["keep_ahead"].params["direction_deg"] == 180.0)
@@ -62,6 +77,10 @@ def test_every_item_runs_on_the_same_draws(result):
 
 
 def test_per_item_metrics_are_single_runs(result):
+    for m in SMALL:  # each item's batch is of its own manoeuvre
+        r = result.items[m.name]
+        assert (r.course_deg, r.duration) == (m.course_deg, m.duration_s)
+        assert tuple(map(tuple, r.course_steps_deg)) == m.course_steps
     for name in SMALL.names:
         for i in (0, 5):
             single = result.replay(i, item=name).metrics()
@@ -70,13 +89,25 @@ def test_per_item_metrics_are_single_runs(result):
                 assert row[k] == v or (np.isnan(row[k]) and np.isnan(v)), (name, i, k)
 
 
-def test_the_suite_metrics_are_the_weighted_means(result):
+def test_the_suite_metrics_combine_the_items(result):
     w = dict(zip(SMALL.names, SMALL.weights))
     assert w == {"keep_beam": 0.25, "keep_ahead": 0.25, "turn_30": 0.5}
-    for m in ("rms_heading_error_deg", "rms_roll_deg", "max_delta_r_deg"):
-        expect = sum(w[n] * result.items[n].metrics[m] for n in SMALL.names)
+    items = result.items
+    for m in ("rms_heading_error_deg", "rms_roll_deg", "koyama_cost", "rms_delta_rate_deg_s"):
+        expect = sum(w[n] * items[n].metrics[m] for n in SMALL.names)
         np.testing.assert_array_equal(result.metrics[m], expect)
+    # a peak and a limit fraction are the worst item's: a bound on them bounds every item
+    for m in ("max_roll_deg", "max_heading_error_deg", "stop_fraction_r", "rate_limit_fraction_a"):
+        expect = np.max([items[n].metrics[m] for n in SMALL.names], axis=0)
+        np.testing.assert_array_equal(result.metrics[m], expect)
+        assert np.all(result.metrics[m] >= items["turn_30"].metrics[m])
+    np.testing.assert_array_equal(result.metrics["duration_s"], np.full(6, 26.0))
+    # settling: the turning items only (course keeping has nothing to settle to)
+    np.testing.assert_array_equal(
+        result.metrics["settling_time_s"], items["turn_30"].metrics["settling_time_s"]
+    )
     assert result.n_diverged == 0 and len(result) == 6
+    assert result.spec["sea"] == SEA.to_dict()  # the caller's, not an item's fixed one
     df = result.to_pandas()
     assert ("suite", "rms_roll_deg") in df.columns and ("turn_30", "rms_roll_deg") in df.columns
 
@@ -104,8 +135,11 @@ def test_operability_takes_a_suite():
     )
     r = o.results[(0, 1)]
     assert isinstance(r, fshv.batch.SuiteResult)
-    # β = 90° for every item, relative to the course it ends on
+    # β = 90° for every item, relative to the course it ends on, the items' own β
+    # overridden by the cell's
     assert np.all(r.items["turn_30"].params["direction_deg"] == 300.0)
+    assert np.all(r.items["keep_ahead"].params["direction_deg"] == 270.0)
+    assert np.all(o.results[(0, 0)].items["keep_ahead"].params["direction_deg"] == 0.0)
     assert o.fraction.shape == (1, 2)
 
 
@@ -136,6 +170,14 @@ def test_bad_suites_are_refused_by_name():
         Suite([Manoeuvre("a", 1.0), Manoeuvre("a", 2.0)])
     with pytest.raises(ValueError, match="duration"):
         fshv.monte_carlo(2, SMALL, 60.0, progress=False)
+    with pytest.raises(ValueError, match="course_steps"):
+        fshv.monte_carlo(2, SMALL, course_steps=[(1.0, 5.0)], progress=False)
+    with pytest.raises(ValueError, match=r"'s': course_steps\[1\].t_s = 3.0"):
+        Manoeuvre("s", 10.0, course_deg=5.0, course_steps=((5.0, 1.0), (3.0, 2.0)))
+    with pytest.raises(ValueError, match=r"course_steps\[0\].t_s = 10.0"):
+        Manoeuvre("s", 10.0, course_steps=((10.0, 1.0),))
+    with pytest.raises(ValueError, match="has no 'name'"):
+        Suite.from_dict({"items": [{"duration_s": 1.0}]})
     with pytest.raises(ValueError, match="item="):
         fshv.monte_carlo(1, SMALL, progress=False).replay(0)
     assert Suite.from_dict(STANDARD.to_dict()) == STANDARD

@@ -193,10 +193,11 @@ def monte_carlo(
         servo_disturbance=servo_disturbance,
     )
     if isinstance(course_deg, Suite):
-        if duration is not None:
-            raise ValueError(
-                f"duration = {duration!r} with a suite: each manoeuvre has its own (pass None)"
-            )
+        for name, v in (("duration", duration), ("course_steps", course_steps)):
+            if v is not None:
+                raise ValueError(
+                    f"{name} = {v!r} with a suite: each manoeuvre has its own (pass None)"
+                )
         return _suite(n_runs, course_deg, store, run)
     if duration is None:
         raise TypeError("monte_carlo needs a duration (s) with a course")
@@ -331,7 +332,7 @@ def _suite(n_runs: int, suite: Suite, store: Any, run: Dict[str, Any]) -> SuiteR
             **run,
             **steps,
         )
-    return SuiteResult(suite, items)
+    return SuiteResult(suite, items, None if sea is None else sea.to_dict())
 
 
 __all__ = [

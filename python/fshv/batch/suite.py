@@ -22,10 +22,15 @@ class SuiteResult:
     """Every draw of a batch run on every item of a suite.
 
     ``items[name]`` is the item's :class:`MonteCarloResult` (run ``i`` of each item has
-    draw ``i``'s Hs, phases, plant and noise); ``metrics[m]`` the weighted mean of metric
-    ``m`` over the items, per draw (NaN where an item's is, e.g. the settling time of a
-    course-keeping item); ``metrics["diverged"]`` is 1 for a draw on which some item
-    diverged. ``weights[name]`` are the suite's normalised weights.
+    draw ``i``'s Hs, phases, plant and noise); ``weights[name]`` are the suite's
+    normalised weights. ``metrics[m]`` is metric ``m`` of the whole suite, per draw
+    (:func:`suite_metric` says how each is combined): a peak (``max_*``) and a share of
+    the substeps at a stop or a rate limit (``*_fraction_*``) are the worst item's, so
+    that a bound on them bounds every item; counts and ``duration_s`` add up; the
+    settling time is the weighted mean over the items that turn (NaN for a suite
+    without one, NaN where one never settled); every other metric (the rms values,
+    ``koyama_cost``, …) is the weighted mean. ``metrics["diverged"]`` is 1 for a draw on
+    which some item diverged.
 
     Examples
     --------
@@ -37,7 +42,12 @@ class SuiteResult:
     (4, ('keep', 'turn'))
     """
 
-    def __init__(self, suite: Suite, items: Dict[str, MonteCarloResult]) -> None:
+    def __init__(
+        self,
+        suite: Suite,
+        items: Dict[str, MonteCarloResult],
+        sea: Optional[Dict[str, Any]] = None,
+    ) -> None:
         self.suite = suite
         self.items = dict(items)
         self.names = suite.names
@@ -57,17 +67,18 @@ class SuiteResult:
         self.spec = {
             "course": suite.to_dict(),
             "duration": suite.simulated_s,
-            **{k: spec.get(k) for k in ("seed", "sea", "uncertainty", "servo_disturbance")},
+            # the caller's sea (a course-keeping item's spec has its own, fixed direction)
+            "sea": sea,
+            **{k: spec.get(k) for k in ("seed", "uncertainty", "servo_disturbance")},
             "items": {n: r.spec for n, r in self.items.items()},
         }
 
     def _weighted(self) -> Dict[str, np.ndarray]:
         out: Dict[str, np.ndarray] = {}
+        turning = [m.name for m in self.suite if m.kind != "course_keeping"]
         for m in METRIC_NAMES:
-            out[m] = sum(
-                w * np.asarray(self.items[n].metrics[m], dtype=float)
-                for n, w in self.weights.items()
-            )
+            values = {n: np.asarray(r.metrics[m], dtype=float) for n, r in self.items.items()}
+            out[m] = suite_metric(m, values, self.weights, turning)
         div = np.zeros(len(self.run_index), dtype=bool)
         for r in self.items.values():
             div |= np.asarray(r.metrics["diverged"]) > 0
@@ -156,4 +167,27 @@ class SuiteResult:
         )
 
 
-__all__ = ["SuiteResult"]
+def suite_metric(
+    name: str,
+    values: Dict[str, np.ndarray],
+    weights: Dict[str, float],
+    turning: Sequence[str],
+) -> np.ndarray:
+    """Metric ``name`` of a suite per draw from each item's ``values`` (see
+    :class:`SuiteResult`): the worst item's for a peak or a limit fraction, the sum for a
+    count or the duration, the weighted mean over the ``turning`` items for the settling
+    time, else the weighted mean (``weights`` normalised)."""
+    stack = np.stack([values[n] for n in weights])
+    if name.startswith("max_") or "_fraction_" in name:
+        return stack.max(axis=0)
+    if name == "duration_s" or name == "held_ticks_slow" or name.startswith("rejected_"):
+        return stack.sum(axis=0)
+    if name == "settling_time_s":
+        if not turning:
+            return np.full(stack.shape[1], np.nan)
+        total = sum(weights[n] for n in turning)
+        return sum(weights[n] / total * values[n] for n in turning)
+    return sum(w * values[n] for n, w in weights.items())
+
+
+__all__ = ["SuiteResult", "suite_metric"]

@@ -3,7 +3,7 @@ Ctrl-C and the exit codes.
 
 The groups, one module each: :mod:`fshv.cli.simulate` (``demo``, ``montecarlo``),
 :mod:`fshv.cli.paper` (``paper``), :mod:`fshv.cli.stats` (``compare``, ``tune``,
-``operability``), :mod:`fshv.cli.study` (``study fair``), :mod:`fshv.cli.hil` (``hil``).
+``operability``), :mod:`fshv.cli.study` (``study fair``, ``study koyama``), :mod:`fshv.cli.hil` (``hil``).
 Each has ``add_parser(s)(sub)`` and ``run(namespace)`` (its exit code, None when the
 command is another group's); the shared options are in :mod:`fshv.cli._common`."""
 

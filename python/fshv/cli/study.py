@@ -290,6 +290,7 @@ def _fair(a: argparse.Namespace) -> int:
             seed=a.seed,
             workers=a.workers,
             progress=not a.no_progress,
+            setup=f"scenario {name}" if name else "the fair study's draws on the ideal plant",
             **sc.draws(),
         )
     except NoFeasibleGains as e:

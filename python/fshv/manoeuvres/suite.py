@@ -103,11 +103,20 @@ class Manoeuvre:
             )
         steps = tuple(
             (
-                _number(f"{where}: course_steps[{k}] time", t),
-                _number(f"{where}: course_steps[{k}] course", c),
+                _number(f"{where}: course_steps[{k}].t_s", t),
+                _number(f"{where}: course_steps[{k}].course_deg", c),
             )
             for k, (t, c) in enumerate(self.course_steps)
         )
+        # what the run would refuse, refused here with the item's name
+        last = 0.0
+        for k, (t, _) in enumerate(steps):
+            if not last < t < duration:
+                raise ValueError(
+                    f"invalid {where}: course_steps[{k}].t_s = {t}: must be after "
+                    f"{last:g} s (the previous step or the start) and before duration_s = {duration:g}"
+                )
+            last = t
         object.__setattr__(self, "course_steps", steps)
 
     @property
@@ -236,6 +245,9 @@ class Suite:
                 raise ValueError(
                     f"unknown key(s) {sorted(extra)} in manoeuvre {k}; known: {sorted(known)}"
                 )
+            for key in ("name", "duration_s"):
+                if key not in item:
+                    raise ValueError(f"manoeuvre {k} has no {key!r}: {item!r}")
             steps: Sequence[Any] = item.get("course_steps", ())
             items.append(Manoeuvre(**{**item, "course_steps": tuple(tuple(s) for s in steps)}))
         return cls(tuple(items))

@@ -25,7 +25,7 @@ from .paper.claims import NOT_MEASURED, judge_claims, paper_claims
 
 #: Search spaces that give both controllers the same fast-loop freedom: the baseline's
 #: default (k_p, k_d and its fast gains c1, c2, ε) and RISE's five slow gains plus those
-#: same fast gains (its DOB's l stays at the default). ``fshv study fair --even-search``.
+#: same fast gains (its DOB's l stays at the default). ``fshv study koyama --even-search``.
 EVEN_GAINS: Dict[str, tuple] = {
     "rise_dob": DEFAULT_GAINS["rise_dob"]
     + tuple(g for g in DEFAULT_GAINS["state_feedback"] if g in FAST_GAINS),

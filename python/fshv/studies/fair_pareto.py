@@ -26,7 +26,6 @@ same fresh draws, and the fronts compared by their hypervolumes, coverage and kn
 
 from __future__ import annotations
 
-import math
 import time
 from typing import Any, Dict, List, Mapping, Optional, Sequence, Tuple, Union
 
@@ -76,12 +75,16 @@ def _statistic(stat: Statistic, per_draw: np.ndarray, axis: int) -> np.ndarray:
 
 
 def _on_fresh_draws(rows: List[Dict[str, Any]], of: Dict[str, Any], draws: Dict[str, Any]) -> Front:
-    """The front of tuning rows ``rows`` run again on the fresh draws ``draws``
-    (``of``: the controller's simulator, searched gains, statistics, suite, number of
-    fresh draws, and the cache of members already run, by their gains)."""
+    """The front of tuning rows ``rows`` run again on the fresh draws ``draws`` (``of``:
+    the controller's simulator, searched gains, statistics, constraints, suite, number of
+    fresh draws, and the cache of members already run, by their gains). A member leaves
+    it when it diverged on a fresh draw (its metrics would be of a truncated run, which
+    could flatter it), when it breaks a constraint on the fresh draws, and when another
+    member dominates it there: the front is the fresh draws' own."""
     sim, space, stats, cache = of["sim"], of["space"], of["stats"], of["cache"]
     k = len(stats)
-    members, per, tuning_v, dropped = [], [], [], 0
+    members, per, tuning_v = [], [], []
+    dropped = {"diverged": 0, "constraint": 0, "dominated": 0}
     for row, g in zip(rows, _members(rows, space)):
         key = tuple(g[n] for n in space)
         if key not in cache:
@@ -93,12 +96,15 @@ def _on_fresh_draws(rows: List[Dict[str, Any]], of: Dict[str, Any], draws: Dict[
                 **draws,
             )
             v = np.stack([np.asarray(r.metrics[s.metric], float) for s in stats], axis=1)
-            # a member that diverged on a fresh draw has metrics of a truncated run, which
-            # could flatter it: it leaves the front
-            cache[key] = (v, r.n_diverged == 0 and bool(np.all(np.isfinite(v))))
-        v, ok = cache[key]
-        if not ok:
-            dropped += 1
+            if r.n_diverged or not np.all(np.isfinite(v)):
+                why = "diverged"
+            else:
+                broken = [c for c, bound in of["constraints"].items() if Statistic(c)(r) > bound]
+                why = "constraint" if broken else ""
+            cache[key] = (v, why)
+        v, why = cache[key]
+        if why:
+            dropped[why] += 1
             continue
         members.append(g)
         per.append(v)
@@ -109,8 +115,15 @@ def _on_fresh_draws(rows: List[Dict[str, Any]], of: Dict[str, Any], draws: Dict[
         if per
         else np.empty((0, k))
     )
+    keep = nondominated(objs)
+    dropped["dominated"] = int(np.sum(~keep))
     return Front(
-        sim.controller, members, objs, per_draw, np.array(tuning_v).reshape(-1, k), dropped
+        sim.controller,
+        [g for g, kept in zip(members, keep) if kept],
+        objs[keep],
+        per_draw[keep],
+        np.array(tuning_v).reshape(-1, k)[keep],
+        dropped,
     )
 
 
@@ -131,6 +144,7 @@ def fair_pareto(
     workers: Optional[int] = None,
     executor: Any = None,
     progress: bool = False,
+    setup: Optional[str] = None,
 ) -> FairPareto:
     """Both controllers tuned alike on a suite, their Pareto fronts compared on fresh draws
     (the module docs say how).
@@ -160,6 +174,8 @@ def fair_pareto(
         Bootstrap resamples of the hypervolume difference.
     workers, executor, progress
         As in :func:`fshv.tune`.
+    setup : str, optional
+        What the study runs in (a scenario's name), recorded in the result.
 
     Returns
     -------
@@ -237,7 +253,13 @@ def fair_pareto(
         t0 = time.perf_counter()
         cache: Dict[Tuple[float, ...], Tuple[np.ndarray, bool]] = {}
         again = dict(
-            sim=sim, space=space, stats=stats, suite=suite, fresh=budget.fresh, cache=cache
+            sim=sim,
+            space=space,
+            stats=stats,
+            constraints=dict(constraints),
+            suite=suite,
+            fresh=budget.fresh,
+            cache=cache,
         )
         fresh = dict(seed=fresh_seed, **draws)
         fronts[ctl] = _on_fresh_draws(full_rows, again, fresh)
@@ -246,7 +268,7 @@ def fair_pareto(
         if len(fronts[ctl].gains) < 2:
             raise NoFeasibleGains(
                 f"{ctl}: {len(fronts[ctl].gains)} front member(s) left on the fresh draws "
-                f"({fronts[ctl].dropped} diverged); a front needs two"
+                f"(left out: {fronts[ctl].dropped}); a front needs two"
             )
     fr, fb = fronts["rise_dob"], fronts["state_feedback"]
     ref = np.asarray(reference_point(fr.objectives, fb.objectives))
@@ -293,80 +315,92 @@ def fair_pareto(
         fresh_seed,
         time.perf_counter() - t_start,
         timings,
+        setup,
     )
 
 
-def _readout(fronts: Dict[str, Front], names: Sequence[str]) -> Dict[str, Dict[str, float]]:
-    """At each knee's flap activity (the last objective), the other controller's best
-    heading (first objective) and best roll (second) among its members with no more flap
-    activity (NaN when it has none)."""
-    out: Dict[str, Dict[str, float]] = {}
+def _readout(fronts: Dict[str, Front], names: Sequence[str]) -> Dict[str, Dict[str, Any]]:
+    """At each knee's activity (the last objective), the other controller's members with
+    no more of it: for each other objective, the member best in it (its index and its
+    whole objective vector, so that a best heading and a best roll are read as the two
+    gain sets they are), beside the knee's vector."""
+    out: Dict[str, Dict[str, Any]] = {}
     for mine, other in (("state_feedback", "rise_dob"), ("rise_dob", "state_feedback")):
         f, g = fronts[mine], fronts[other]
-        flap = float(f.objectives[f.knee, -1])
-        within = g.objectives[g.objectives[:, -1] <= flap]
+        limit = float(f.objectives[f.knee, -1])
+        within = np.flatnonzero(g.objectives[:, -1] <= limit)
+        best = {}
+        for i, n in enumerate(names[:-1]):
+            if len(within):
+                j = int(within[np.argmin(g.objectives[within, i])])
+                best[n] = {"member": j, "objectives": g.objectives[j].tolist()}
+            else:
+                best[n] = None
         out[f"{other}_at_{mine}_knee"] = {
-            "flap_activity": flap,
-            "knee_heading": float(f.objectives[f.knee, 0]),
-            "knee_roll": float(f.objectives[f.knee, 1]),
-            "members": int(len(within)),
-            "best_heading": float(within[:, 0].min()) if len(within) else math.nan,
-            "best_roll": float(within[:, 1].min()) if len(within) else math.nan,
+            "activity_limit": limit,
+            "knee_objectives": f.objectives[f.knee].tolist(),
+            "members_within": int(len(within)),
+            "best": best,
         }
     return out
 
 
+def _compare(a: float, b: float) -> str:
+    return "lower" if a < b else "higher" if a > b else "equal"
+
+
 def _verdict(fronts, diff, cov, readout, converged, names) -> str:
-    """The study's answer in words, from its numbers."""
+    """The study's answer in words, from its numbers: which front covers more of the
+    objective space (with the CI), how much of each the other dominates, and at each
+    knee's activity what the other controller reaches in each objective."""
+    base = diff.hypervolume_b
+    rel = f" ({100 * diff.estimate / base:+.1f} % of the baseline's)" if base > 0 else ""
+    ci = f"95 % CI [{diff.ci_low:.3g}, {diff.ci_high:.3g}] over the fresh draws"
     if diff.ci_low > 0:
-        hv = (
-            f"rise_dob's front covers more of the objective space: its hypervolume exceeds the "
-            f"baseline's by {diff.estimate:.3g} (95 % CI [{diff.ci_low:.3g}, {diff.ci_high:.3g}])"
-        )
+        hv = f"the rise_dob front covers more of the objective space: hypervolume difference {diff.estimate:.3g}{rel}, {ci}"
     elif diff.ci_high < 0:
-        hv = (
-            f"the baseline's front covers more of the objective space: rise_dob's hypervolume is "
-            f"{-diff.estimate:.3g} smaller (95 % CI [{diff.ci_low:.3g}, {diff.ci_high:.3g}])"
-        )
+        hv = f"the baseline (state_feedback) front covers more of the objective space: hypervolume difference {diff.estimate:.3g}{rel}, {ci}"
     else:
-        hv = (
-            f"the hypervolumes do not differ beyond the draws' noise (rise_dob − baseline "
-            f"{diff.estimate:.3g}, 95 % CI [{diff.ci_low:.3g}, {diff.ci_high:.3g}])"
-        )
-    c = (
-        f"rise_dob's members dominate {100 * cov['rise_over_baseline']:.0f} % of the baseline's, "
-        f"the baseline's {100 * cov['baseline_over_rise']:.0f} % of rise_dob's"
-    )
-    parts = [hv[0].upper() + hv[1:] + "; " + c + "."]
-    # where each front reaches on the flap-activity axis: a front that alone reaches the
-    # low (or high) end is the only choice there, whatever the hypervolumes say
+        hv = f"the fronts' hypervolumes do not differ beyond the draws' noise: difference {diff.estimate:.3g}{rel}, {ci}"
+    parts = [
+        hv[0].upper()
+        + hv[1:]
+        + f". The rise_dob members dominate {100 * cov['rise_over_baseline']:.0f} % "
+        f"of the baseline's, the baseline's {100 * cov['baseline_over_rise']:.0f} % of rise_dob's."
+    ]
     lo = {k: float(f.objectives[:, -1].min()) for k, f in fronts.items()}
-    hi = {k: float(f.objectives[:, -1].max()) for k, f in fronts.items()}
-    low, high = min(lo, key=lo.get), max(hi, key=hi.get)
-    other = {"rise_dob": "state_feedback", "state_feedback": "rise_dob"}
-    parts.append(
-        f"Only {low}'s front reaches flap activity below {lo[other[low]]:.3g} ({names[-1]}, "
-        f"down to {lo[low]:.3g}); {high}'s spans up to {hi[high]:.3g}."
-        if lo[low] < lo[other[low]]
-        else f"Both fronts reach down to flap activity {lo[low]:.3g} ({names[-1]})."
-    )
-    for key, who, than in (
+    low = min(lo, key=lo.get)
+    other = {"rise_dob": "state_feedback", "state_feedback": "rise_dob"}[low]
+    if lo[low] < lo[other]:
+        parts.append(
+            f"Only {low}'s front reaches {names[-1]} below {lo[other]:.3g} (down to {lo[low]:.3g})."
+        )
+    for key, who, knee_of in (
         ("rise_dob_at_state_feedback_knee", "rise_dob", "the baseline"),
         ("state_feedback_at_rise_dob_knee", "the baseline", "rise_dob"),
     ):
         r = readout[key]
-        if r["members"] == 0:
+        if r["members_within"] == 0:
             parts.append(
-                f"At {than}'s knee flap activity ({r['flap_activity']:.3g}), {who} has no front "
-                "member that uses as little."
+                f"At {knee_of}'s knee ({names[-1]} {r['activity_limit']:.3g}), {who} has no "
+                "front member with as little."
             )
             continue
+        said = []
+        for i, n in enumerate(names[:-1]):
+            v = r["best"][n]["objectives"]
+            said.append(
+                f"its best {n} is {v[i]:.3g}, {_compare(v[i], r['knee_objectives'][i])} than "
+                f"the knee's {r['knee_objectives'][i]:.3g}"
+            )
         parts.append(
-            f"At {than}'s knee flap activity ({names[-1]} ≤ {r['flap_activity']:.3g}), {who}'s "
-            f"best heading is {r['best_heading']:.3g} against the knee's {r['knee_heading']:.3g} "
-            f"({names[0]}) and its best roll {r['best_roll']:.3g} against {r['knee_roll']:.3g} "
-            f"({names[1]})."
+            f"At {knee_of}'s knee ({names[-1]} ≤ {r['activity_limit']:.3g}), {who} has "
+            f"{r['members_within']} member(s) with no more; " + "; ".join(said) + "."
         )
+    parts.append(
+        "The CI is over the fresh draws for these tuned fronts; another tuning seed would "
+        "give other fronts, which it does not cover."
+    )
     if not converged:
         parts.append(
             f"The half-budget fronts reach a hypervolume more than {100 * CONVERGED_WITHIN:.0f} % "

@@ -55,7 +55,7 @@ class Budget:
 #: draws) and ``quick`` (a check that the whole study runs, for the tests: under 2 min).
 BUDGETS: Dict[str, Budget] = {
     "default": Budget(),
-    "quick": Budget(population=6, generations=2, draws=2, fresh=6),
+    "quick": Budget(population=8, generations=2, draws=2, fresh=8),
 }
 
 
@@ -64,15 +64,16 @@ class Front:
     """One controller's front on the fresh draws: ``gains[j]`` (the searched gains of
     member j), ``objectives`` (members × objectives: the statistic of each objective over
     the fresh draws), ``per_draw`` (members × draws × objectives: each draw's weighted
-    suite means), the tuning-draw objectives ``tuning``, the members that diverged on the
-    fresh draws (``dropped``, left out), and the ``knee`` index."""
+    suite means), the tuning-draw objectives ``tuning``, how many tuning-front members
+    left it on the fresh draws (``dropped``: ``diverged``, broke a ``constraint``,
+    ``dominated`` by another member there), and the ``knee`` index."""
 
     controller: str
     gains: List[Dict[str, float]]
     objectives: np.ndarray
     per_draw: np.ndarray
     tuning: np.ndarray
-    dropped: int
+    dropped: Dict[str, int]
     knee: int = -1
     hypervolume: float = math.nan
 
@@ -117,16 +118,18 @@ class FairPareto:
     fresh_seed: int
     elapsed_s: float
     timings: Dict[str, float] = field(default_factory=dict)
+    #: What the study ran in (a scenario's name, a file), for the record.
+    setup: Optional[str] = None
 
     def to_dict(self) -> Dict[str, Any]:
-        """What ``fair.json`` holds (plain JSON values)."""
+        """What ``fair.json`` holds (plain JSON values; None where a value is NaN)."""
 
         def front(f: Front) -> Dict[str, Any]:
             return {
                 "front": f.objectives.tolist(),
                 "gains": f.gains,
                 "tuning_objectives": f.tuning.tolist(),
-                "dropped_diverged": f.dropped,
+                "left_out": dict(f.dropped),
                 "knee": {
                     "index": f.knee,
                     "objectives": f.objectives[f.knee].tolist(),
@@ -135,29 +138,44 @@ class FairPareto:
                 "hypervolume": {"value": f.hypervolume},
             }
 
-        half = {c: {"value": f.hypervolume} for c, f in self.half_fronts.items()}
-        for c, h in half.items():
+        half: Dict[str, Any] = {}
+        for c, f in self.half_fronts.items():
             full = self.fronts[c].hypervolume
-            h["ratio_to_full"] = h["value"] / full if full > 0 else math.nan
-        half["converged"] = self.converged
-        half["within"] = CONVERGED_WITHIN
-        return {
-            "reference_point": self.reference_point.tolist(),
-            "objectives": self.objectives,
-            "constraints": self.constraints,
-            **{c: front(f) for c, f in self.fronts.items()},
-            "hypervolume_difference": self.hv_difference.to_dict(),
-            "coverage": dict(self.coverage),
-            "readout": self.readout,
-            "verdict": self.verdict,
-            "budget": self.budget.to_dict(),
-            "hypervolume_at_half_budget": half,
-            "suite": self.suite.to_dict(),
-            "seed": self.seed,
-            "fresh_seed": self.fresh_seed,
-            "elapsed_s": self.elapsed_s,
-            "timings_s": self.timings,
-        }
+            half[c] = {"value": f.hypervolume, "ratio_to_full": f.hypervolume / full}
+        d = self.hv_difference
+        return _plain(
+            {
+                "setup": self.setup,
+                "reference_point": self.reference_point.tolist(),
+                "objectives": self.objectives,
+                "constraints": self.constraints,
+                **{c: front(f) for c, f in self.fronts.items()},
+                "hypervolume_difference": {
+                    "a": "rise_dob",
+                    "b": "state_feedback",
+                    # the difference on all fresh draws; the replicates' mean beside it
+                    "mean": d.estimate,
+                    "bootstrap_mean": d.mean,
+                    "ci_low": d.ci_low,
+                    "ci_high": d.ci_high,
+                    "relative_to_b": d.estimate / d.hypervolume_b,
+                    "level": d.level,
+                    "n_boot": d.n_boot,
+                    "n_draws": d.n_draws,
+                },
+                "coverage": dict(self.coverage),
+                "readout": self.readout,
+                "verdict": self.verdict,
+                "budget": self.budget.to_dict(),
+                "hypervolume_at_half_budget": half,
+                "converged": {"value": self.converged, "within": CONVERGED_WITHIN},
+                "suite": self.suite.to_dict(),
+                "seed": self.seed,
+                "fresh_seed": self.fresh_seed,
+                "elapsed_s": self.elapsed_s,
+                "timings_s": self.timings,
+            }
+        )
 
     def save(self, out: Union[str, "os.PathLike[str]"], command: str = "") -> Dict[str, str]:
         """Writes ``out/fair.json``, ``out/report.md`` and ``out/fronts.png``.
@@ -174,7 +192,7 @@ class FairPareto:
             "figure": os.path.join(out, "fronts.png"),
         }
         with open(paths["json"], "w") as f:
-            json.dump(self.to_dict(), f, indent=1)
+            json.dump(self.to_dict(), f, indent=1, allow_nan=False)
             f.write("\n")
         self.plot(paths["figure"])
         with open(paths["report"], "w") as f:
@@ -224,6 +242,8 @@ class FairPareto:
         """The study as markdown."""
         d = self.hv_difference
         L = ["# Fair verdict on Pareto fronts", ""]
+        if self.setup:
+            L += [f"Set-up: {self.setup}.", ""]
         if command:
             L += [f"Command: `{command}`. Run time: {self.elapsed_s / 60:.1f} min.", ""]
         b = self.budget
@@ -244,7 +264,14 @@ class FairPareto:
         L.append("|---|---|---|")
         fr, fs = self.fronts["rise_dob"], self.fronts["state_feedback"]
         L.append(f"| front members (fresh draws) | {len(fr.gains)} | {len(fs.gains)} |")
-        L.append(f"| left out, diverged on fresh draws | {fr.dropped} | {fs.dropped} |")
+        for why, what in (
+            ("diverged", "diverged on a fresh draw"),
+            ("constraint", "broke a constraint on the fresh draws"),
+            ("dominated", "dominated on the fresh draws"),
+        ):
+            L.append(
+                f"| tuning-front members left out: {what} | {fr.dropped[why]} | {fs.dropped[why]} |"
+            )
         L.append(f"| hypervolume | {fr.hypervolume:.4g} | {fs.hypervolume:.4g} |")
         hr, hs = self.half_fronts["rise_dob"], self.half_fronts["state_feedback"]
         L.append(
@@ -259,7 +286,8 @@ class FairPareto:
         L += [
             "",
             f"Reference point ({', '.join(self.objectives)}): ({ref}). Hypervolume difference "
-            f"rise_dob − state_feedback: {d.estimate:.4g}, bootstrap {100 * d.level:.0f} % CI "
+            f"rise_dob − state_feedback: {d.estimate:.4g} ({100 * d.estimate / d.hypervolume_b:+.1f} % "
+            f"of the baseline's), bootstrap {100 * d.level:.0f} % CI "
             f"[{d.ci_low:.4g}, {d.ci_high:.4g}] over the fresh draws ({d.n_boot} resamples).",
             "",
         ]
@@ -268,6 +296,17 @@ class FairPareto:
         for c, f in self.fronts.items():
             L += [f"## {c}: front on the fresh draws", "", f.table(self.objectives), ""]
         return "\n".join(L)
+
+
+def _plain(x: Any) -> Any:
+    """``x`` with every NaN as None (strict JSON has no NaN)."""
+    if isinstance(x, dict):
+        return {k: _plain(v) for k, v in x.items()}
+    if isinstance(x, (list, tuple)):
+        return [_plain(v) for v in x]
+    if isinstance(x, float) and math.isnan(x):
+        return None
+    return x
 
 
 __all__ = ["Budget", "BUDGETS", "Front", "FairPareto", "CONTROLLERS", "CONVERGED_WITHIN"]

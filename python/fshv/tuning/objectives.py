@@ -161,13 +161,14 @@ def objective_of(objective: Any) -> List[Any]:
     return out
 
 
-#: The Pareto tuning's objectives when :func:`tune` is told none with
-#: ``sampler="nsga2"`` (issue 22): heading, roll and flap activity, each the p95 over the
-#: draws (of a suite's weighted mean).
+#: The Pareto objectives of the fair study (issue 22; ``tune(objective=list(...),
+#: sampler="nsga2")``): heading, roll and flap activity, each the p95 over the draws (of
+#: the suite's weighted mean).
 PARETO_OBJECTIVES = ("p95:rms_heading_error_deg", "p95:rms_roll_deg", "p95:rms_delta_rate_deg_s")
 
-#: The Pareto tuning's constraints (the fair study's): no run diverged (always), at most
-#: 1 % of the substeps at a stop and 5 % at a rate limit, p95 over the draws, each surface.
+#: The fair study's constraints: no run diverged (always), at most 1 % of the substeps at
+#: a stop and 5 % at a rate limit, p95 over the draws, each surface (of a suite: in its
+#: worst item, :class:`fshv.batch.SuiteResult`).
 PARETO_CONSTRAINTS = {
     "p95:stop_fraction_r": 0.01,
     "p95:stop_fraction_a": 0.01,

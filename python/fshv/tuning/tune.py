@@ -39,8 +39,6 @@ from ..model.params import Gains
 from ..simulator import Simulator
 from .objectives import (
     INFEASIBLE_VALUE,
-    PARETO_CONSTRAINTS,
-    PARETO_OBJECTIVES,
     SEPARATION_KEYS,
     STATISTICS,
     Statistic,
@@ -215,9 +213,9 @@ def tune(
         The drawn seas and plants (the same draws in every trial).
     objective : str, callable or a list of them, optional
         What to minimise (:func:`objective_of`): default ``"p95:koyama_cost"`` when that
-        metric exists, and :data:`PARETO_OBJECTIVES` with ``sampler="nsga2"``; two or more
-        objectives need ``sampler="nsga2"`` (or ``"tpe"``, ``"random"``) and give a Pareto
-        front.
+        metric exists (as before, whatever the sampler); two or more objectives need
+        ``sampler="nsga2"`` (or ``"tpe"``, ``"random"``) and give a Pareto front, e.g.
+        :data:`fshv.tuning.PARETO_OBJECTIVES`, the fair study's.
     constraints : dict, optional
         ``{"STAT:METRIC": upper bound}`` (e.g. ``{"p95:max_delta_r_deg": 25.0}``) and
         ``{"separation": lower bound}`` / ``"separation_k1_max"`` (min |fast| / max |slow|
@@ -269,8 +267,6 @@ def tune(
     if not isinstance(simulator, Simulator):
         raise TypeError(f"simulator must be a fshv.Simulator, got {type(simulator).__name__}")
     space = search_space(simulator.controller, gains)
-    if objective is None and sampler == "nsga2":
-        objective = list(PARETO_OBJECTIVES)
     objectives = objective_of(objective)
     cons = _constraint_specs(constraints)
     if isinstance(trials, bool) or not isinstance(trials, (int, np.integer)) or trials < 1:
@@ -417,6 +413,4 @@ __all__ = [
     "FAST_GAINS",
     "INFEASIBLE_VALUE",
     "STATISTICS",
-    "PARETO_OBJECTIVES",
-    "PARETO_CONSTRAINTS",
 ]
