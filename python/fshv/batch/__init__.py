@@ -14,12 +14,13 @@
 from .montecarlo import MAX_BATCH_RUNS, monte_carlo
 from .result import MAIN_METRICS, MonteCarloResult
 from .store import StoreError, StoreMismatchError, stored_runs
-from .suite import SuiteResult
+from .suite import SuiteResult, suite_metric
 
 __all__ = [
     "monte_carlo",
     "MonteCarloResult",
     "SuiteResult",
+    "suite_metric",
     "MAIN_METRICS",
     "MAX_BATCH_RUNS",
     "stored_runs",

@@ -7,7 +7,7 @@ What a Monte Carlo draw fixes and what an item fixes:
   ``(seed, i)`` alone, and draws the wave direction's uniform whether or not the
   direction is fixed, so the other draws do not move;
 - a course-keeping item fixes the relative wave heading ``wave_heading_deg`` = β, in the
-  seakeeping convention of :mod:`fshv.stats.operability`: 0° following seas (from
+  seakeeping convention of :func:`fshv.operability`: 0° following seas (from
   astern), 45° from the starboard quarter, 90° beam seas from starboard, 135° from the
   starboard bow, 180° head seas; the waves then travel towards μ = ψ_c − β (MODEL.md §8's
   direction of travel, ψ_c the course). A swell drawn relative to the wind sea turns

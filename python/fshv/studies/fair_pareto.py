@@ -14,7 +14,7 @@ same fresh draws, and the fronts compared by their hypervolumes, coverage and kn
    controllers; a member that diverges there leaves the front (counted).
 3. On the fresh values: the reference point is 1.1 × the worst value of each objective
    over both fronts; each front's hypervolume against it (exact,
-   :func:`fshv.stats.pareto.hypervolume`), the bootstrap 95 % CI of the difference
+   :func:`fshv.stats.hypervolume`), the bootstrap 95 % CI of the difference
    (rise_dob − state_feedback) over the fresh draws (paired: the same resampled draws for
    both fronts), the coverage C(A, B) both ways, each front's knee (nearest the utopia
    point once each objective is scaled to [0, 1] over both fronts), and a read-out at each
@@ -251,7 +251,7 @@ def fair_pareto(
                 "a front needs two: a larger budget, or relax the constraints"
             )
         t0 = time.perf_counter()
-        cache: Dict[Tuple[float, ...], Tuple[np.ndarray, bool]] = {}
+        cache: Dict[Tuple[float, ...], Tuple[np.ndarray, str]] = {}
         again = dict(
             sim=sim,
             space=space,
