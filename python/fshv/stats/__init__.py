@@ -5,7 +5,7 @@
   :func:`compare_results` for batches already run), built from :func:`paired`;
 - :func:`operability` maps where a controller keeps its criteria over Hs and the
   relative wave heading (:class:`Operability`, a polar plot);
-- Pareto-front indicators (:mod:`fshv.stats.pareto`, objectives minimised) to compare
+- Pareto-front indicators (module ``fshv.stats.pareto``, objectives minimised) to compare
   two tuned fronts: :func:`nondominated`, the exact :func:`hypervolume` with a shared
   :func:`reference_point`, the set :func:`coverage`, the :func:`knee`, and
   :func:`hypervolume_difference_ci`, the paired bootstrap interval of the hypervolume
