@@ -1,6 +1,6 @@
 """``fshv study fair``: the fair verdict on Pareto fronts over a manoeuvre suite
 (:func:`fshv.studies.fair_pareto`), written as fair.json, report.md and a figure; and
-``fshv study koyama``: the one-cost verdict of release 0.3 (:func:`fshv.studies.fair_study`),
+``fshv study koyama``: the one-cost verdict of release 0.2 (:func:`fshv.studies.fair_study`),
 one manoeuvre and Koyama's cost, as a short markdown result."""
 
 from __future__ import annotations
