@@ -72,7 +72,7 @@ def test_a_step_takes_effect_at_its_tick():
 
 def test_the_flap_activity_of_both_surfaces_is_its_formula(turns):
     names = list(fshv.METRIC_NAMES)
-    assert names[-1] == "rms_delta_rate_deg_s" and len(names) == 36
+    assert names[-1] == "rms_delta_rate_deg_s"
     m = turns.metrics()
     r, a = m["rms_delta_rate_r_deg_s"], m["rms_delta_rate_a_deg_s"]
     assert m["rms_delta_rate_deg_s"] == pytest.approx(math.sqrt((r**2 + a**2) / 2), abs=1e-12)
@@ -146,7 +146,11 @@ def test_a_store_records_the_steps_and_refuses_other_steps(stepped, tmp_path):
         ([(12.0, 1.0)], ValueError, r"course_steps\[0\]\.t_s = 12"),
         ([(1.0, math.nan)], ValueError, r"course_steps\[0\]\.course_deg = nan"),
         ([(1.0, math.inf)], ValueError, r"course_steps\[0\]\.course_deg = inf"),
-        ([(i + 1.0, 0.0) for i in range(17)], ValueError, "course_steps = 17"),
+        (
+            [(i + 1.0, 0.0) for i in range(_core.MAX_COURSE_STEPS + 1)],
+            ValueError,
+            f"course_steps = {_core.MAX_COURSE_STEPS + 1}",
+        ),
         ([(1.0,)], TypeError, r"course_steps\[0\] must be a \(t_s, course_deg\) pair"),
         ([(1.0, 2.0, 3.0)], TypeError, r"course_steps\[0\] must be"),
         ([5.0], TypeError, r"course_steps\[0\] must be"),

@@ -101,7 +101,7 @@ def test_the_suite_metrics_combine_the_items(result):
         expect = np.max([items[n].metrics[m] for n in SMALL.names], axis=0)
         np.testing.assert_array_equal(result.metrics[m], expect)
         assert np.all(result.metrics[m] >= items["turn_30"].metrics[m])
-    np.testing.assert_array_equal(result.metrics["duration_s"], np.full(6, 26.0))
+    np.testing.assert_array_equal(result.metrics["duration_s"], np.full(6, SMALL.simulated_s))
     # settling: the turning items only (course keeping has nothing to settle to)
     np.testing.assert_array_equal(
         result.metrics["settling_time_s"], items["turn_30"].metrics["settling_time_s"]

@@ -46,13 +46,19 @@ def plain_values(x: Any) -> Any:
     return x
 
 
+def finite(name: str, value: Any, unit: str = "") -> float:
+    """``value`` as a finite float, or an error naming ``name`` and the value (a
+    TypeError when not a real number, a ValueError when not finite)."""
+    v = real(name, value)
+    if not math.isfinite(v):
+        raise ValueError(f"invalid {name} = {v}: must be finite{f' ({unit})' if unit else ''}")
+    return v
+
+
 def finite_deg(value: Any, name: str) -> float:
     """An angle in degrees as a float, or an error naming ``name`` and the value in
     degrees (a TypeError when not a real number, a ValueError when not finite)."""
-    deg = real(name, value)
-    if not math.isfinite(deg):
-        raise ValueError(f"invalid {name} = {deg}: must be finite (deg)")
-    return deg
+    return finite(name, value, "deg")
 
 
 def course_rad(value: Any, name: str = "course_deg") -> float:

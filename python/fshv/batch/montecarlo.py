@@ -322,15 +322,14 @@ def _suite(n_runs: int, suite: Suite, store: Any, run: Dict[str, Any]) -> SuiteR
     for m in suite:
         direction = m.wave_direction_deg()
         item_sea = sea if sea is None or direction is None else sea.replace(direction_deg=direction)
-        steps = {"course_steps": m.course_steps} if m.course_steps else {}
         items[m.name] = monte_carlo(
             n_runs,
             m.course_deg,
             m.duration_s,
             sea=item_sea,
             store=None if store is None else os.path.join(os.fspath(store), m.name),
+            course_steps=m.course_steps,
             **run,
-            **steps,
         )
     return SuiteResult(suite, items, None if sea is None else sea.to_dict())
 

@@ -212,23 +212,7 @@ class MonteCarloResult:
         """Per metric: ``mean``, ``std``, ``p5``, ``p50``, ``p95`` over the runs where it is
         finite (NaN settling times are the runs that never settled), and ``n`` of them;
         ``diverged`` gives the count of diverged runs as its ``mean`` × runs."""
-        out = {}
-        for name in metrics or list(METRIC_NAMES) + ["diverged"]:
-            v = np.asarray(self.metrics[name], dtype=float)
-            v = v[np.isfinite(v)]
-            if len(v):
-                p5, p50, p95 = np.percentile(v, [5, 50, 95])
-                out[name] = {
-                    "mean": float(v.mean()),
-                    "std": float(v.std()),
-                    "p5": float(p5),
-                    "p50": float(p50),
-                    "p95": float(p95),
-                    "n": len(v),
-                }
-            else:
-                out[name] = {k: math.nan for k in ("mean", "std", "p5", "p50", "p95")} | {"n": 0}
-        return out
+        return summarise(self.metrics, metrics or list(METRIC_NAMES) + ["diverged"])
 
     def summary_table(self, metrics: Sequence[str] = MAIN_METRICS) -> str:
         """:meth:`summary` as a text table, with the diverged count."""
@@ -369,6 +353,28 @@ class MonteCarloResult:
 
     def __repr__(self) -> str:
         return f"MonteCarloResult(controller={self.controller!r}, runs={len(self)}, diverged={self.n_diverged})"
+
+
+def summarise(metrics: Dict[str, np.ndarray], names: Sequence[str]) -> Dict[str, Dict[str, float]]:
+    """Per metric of ``names``: ``mean``, ``std``, ``p5``, ``p50``, ``p95`` of its finite
+    values in ``metrics`` and ``n`` of them (NaN and 0 when there is none)."""
+    out = {}
+    for name in names:
+        v = np.asarray(metrics[name], dtype=float)
+        v = v[np.isfinite(v)]
+        if len(v):
+            p5, p50, p95 = np.percentile(v, [5, 50, 95])
+            out[name] = {
+                "mean": float(v.mean()),
+                "std": float(v.std()),
+                "p5": float(p5),
+                "p50": float(p50),
+                "p95": float(p95),
+                "n": len(v),
+            }
+        else:
+            out[name] = {k: math.nan for k in ("mean", "std", "p5", "p50", "p95")} | {"n": 0}
+    return out
 
 
 __all__ = ["MonteCarloResult", "MAIN_METRICS"]

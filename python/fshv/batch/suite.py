@@ -15,7 +15,7 @@ import numpy as np
 
 from ..manoeuvres import Suite
 from ..simulator import METRIC_NAMES, Trajectory
-from .result import MAIN_METRICS, MonteCarloResult
+from .result import MAIN_METRICS, MonteCarloResult, summarise
 
 
 class SuiteResult:
@@ -126,21 +126,9 @@ class SuiteResult:
         return {k: float(v[pos]) for k, v in self.metrics.items()}
 
     def summary(self, metrics: Optional[Sequence[str]] = None) -> Dict[str, Dict[str, float]]:
-        """Mean, p50, p95 and max over the draws of each weighted metric (NaN-aware)."""
-        out: Dict[str, Dict[str, float]] = {}
-        for m in metrics or MAIN_METRICS:
-            v = np.asarray(self.metrics[m], dtype=float)
-            v = v[np.isfinite(v)]
-            if not len(v):
-                out[m] = {k: float("nan") for k in ("mean", "p50", "p95", "max")}
-                continue
-            out[m] = {
-                "mean": float(np.mean(v)),
-                "p50": float(np.percentile(v, 50)),
-                "p95": float(np.percentile(v, 95)),
-                "max": float(np.max(v)),
-            }
-        return out
+        """The suite's metrics over the draws, as :meth:`MonteCarloResult.summary` gives a
+        batch's (default :data:`MAIN_METRICS`)."""
+        return summarise(self.metrics, metrics or MAIN_METRICS)
 
     def to_pandas(self):
         """One row per draw; columns ``(item, metric)`` for each item and ``("suite",

@@ -13,6 +13,7 @@ from typing import Any, Dict, List, Optional
 
 from ..scenario import Scenario
 from ..simulator import METRIC_NAMES
+from ..studies.fronts import BUDGETS
 from . import _common as common
 from . import _scenario as scenarios
 
@@ -78,12 +79,14 @@ def add_parser(sub: Any) -> None:
         "manoeuvre suite, with the same budget and draws, then compare their Pareto fronts "
         "on fresh draws (needs fshv[tune])",
     )
+    full, quick = BUDGETS["default"], BUDGETS["quick"]
     p.add_argument(
         "--budget",
-        choices=("default", "quick"),
+        choices=tuple(BUDGETS),
         default="default",
-        help="default: 24 x 12 trials of 16 draws per controller, 100 fresh draws; "
-        "quick: a check that it runs (under 2 min)",
+        help=f"default: {full.population} x {full.generations} trials of {full.draws} draws per "
+        f"controller, {full.fresh} fresh draws; quick ({quick.population} x {quick.generations}, "
+        f"{quick.draws} draws, {quick.fresh} fresh): a check that it runs (under 2 min)",
     )
     common.add_seed(p, 0, of="tuning")
     common.add_workers(p)

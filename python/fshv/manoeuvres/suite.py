@@ -17,24 +17,12 @@ What a Monte Carlo draw fixes and what an item fixes:
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass, field, replace
 from typing import Any, Dict, Iterator, Optional, Sequence, Tuple
 
+from .._util.checks import course_steps_deg, finite
+
 _KINDS = ("course_keeping", "course_change", "steps")
-
-
-def _number(name: str, value: Any) -> float:
-    if (
-        isinstance(value, bool)
-        or not isinstance(value, (int, float))
-        and not hasattr(value, "__float__")
-    ):
-        raise TypeError(f"{name} must be a number, got {value!r}")
-    v = float(value)
-    if not math.isfinite(v):
-        raise ValueError(f"invalid {name} = {v}: must be finite")
-    return v
 
 
 @dataclass(frozen=True)
@@ -86,28 +74,22 @@ class Manoeuvre:
                 "(letters, digits, underscores)"
             )
         where = f"manoeuvre {self.name!r}"
-        duration = _number(f"{where}: duration_s", self.duration_s)
+        duration = finite(f"{where}: duration_s", self.duration_s)
         if duration <= 0.0:
             raise ValueError(f"invalid {where}: duration_s = {duration}: must be > 0")
-        weight = _number(f"{where}: weight", self.weight)
+        weight = finite(f"{where}: weight", self.weight)
         if weight <= 0.0:
             raise ValueError(f"invalid {where}: weight = {weight}: must be > 0")
         object.__setattr__(self, "duration_s", duration)
         object.__setattr__(self, "weight", weight)
-        object.__setattr__(self, "course_deg", _number(f"{where}: course_deg", self.course_deg))
+        object.__setattr__(self, "course_deg", finite(f"{where}: course_deg", self.course_deg))
         if self.wave_heading_deg is not None:
             object.__setattr__(
                 self,
                 "wave_heading_deg",
-                _number(f"{where}: wave_heading_deg", self.wave_heading_deg),
+                finite(f"{where}: wave_heading_deg", self.wave_heading_deg),
             )
-        steps = tuple(
-            (
-                _number(f"{where}: course_steps[{k}].t_s", t),
-                _number(f"{where}: course_steps[{k}].course_deg", c),
-            )
-            for k, (t, c) in enumerate(self.course_steps)
-        )
+        steps = course_steps_deg(self.course_steps, f"{where}: course_steps")
         # what the run would refuse, refused here with the item's name
         last = 0.0
         for k, (t, _) in enumerate(steps):

@@ -27,6 +27,10 @@ import numpy as np
 _BLOCK = 1 << 20
 
 
+#: Bootstrap replicates of :func:`hypervolume_difference_ci` by default.
+N_BOOT = 2000
+
+
 def _show(x: Any) -> str:
     """``x`` for an error message, on one line: past a dozen numbers, its shape."""
     try:
@@ -429,7 +433,7 @@ def hypervolume_difference_ci(
     reference: Any,
     *,
     statistic: Optional[Callable[..., Any]] = None,
-    n_boot: int = 2000,
+    n_boot: int = N_BOOT,
     level: float = 0.95,
     seed: Any = 0,
 ) -> HypervolumeDifference:

@@ -35,6 +35,7 @@ from ..batch.montecarlo import SeaDistribution, Uncertainty, monte_carlo
 from ..manoeuvres import STANDARD, Suite
 from ..simulator import Simulator
 from ..stats.pareto import (
+    N_BOOT,
     coverage,
     hypervolume,
     hypervolume_difference_ci,
@@ -64,14 +65,6 @@ def _front_rows(rows: List[Dict[str, Any]], k: int) -> List[Dict[str, Any]]:
         return []
     v = np.array([[r[f"value_{i}"] for i in range(k)] for r in ok])
     return [r for r, keep in zip(ok, nondominated(v)) if keep]
-
-
-def _statistic(stat: Statistic, per_draw: np.ndarray, axis: int) -> np.ndarray:
-    """The tuner's statistic of the per-draw values along ``axis`` (p95 by default)."""
-    fns = {"mean": np.mean, "median": np.median, "max": np.max, "min": np.min, "std": np.std}
-    if stat.stat in fns:
-        return fns[stat.stat](per_draw, axis=axis)
-    return np.percentile(per_draw, float(stat.stat[1:]), axis=axis)
 
 
 def _on_fresh_draws(rows: List[Dict[str, Any]], of: Dict[str, Any], draws: Dict[str, Any]) -> Front:
@@ -111,7 +104,7 @@ def _on_fresh_draws(rows: List[Dict[str, Any]], of: Dict[str, Any], draws: Dict[
         tuning_v.append([row[f"value_{i}"] for i in range(k)])
     per_draw = np.array(per).reshape(len(per), of["fresh"], k)
     objs = (
-        np.stack([_statistic(s, per_draw[:, :, i], axis=1) for i, s in enumerate(stats)], axis=1)
+        np.stack([s.reduce(per_draw[:, :, i], axis=1) for i, s in enumerate(stats)], axis=1)
         if per
         else np.empty((0, k))
     )
@@ -140,7 +133,7 @@ def fair_pareto(
     gains: Optional[Mapping[str, Any]] = None,
     seed: int = 0,
     fresh_seed: Optional[int] = None,
-    n_boot: int = 2000,
+    n_boot: int = N_BOOT,
     workers: Optional[int] = None,
     executor: Any = None,
     progress: bool = False,
@@ -283,7 +276,7 @@ def fair_pareto(
         fb.per_draw,
         ref,
         statistic=lambda v, axis: np.stack(
-            [_statistic(s, np.take(v, i, axis=-1), axis=axis) for i, s in enumerate(stats)],
+            [s.reduce(np.take(v, i, axis=-1), axis=axis) for i, s in enumerate(stats)],
             axis=-1,
         ),
         n_boot=n_boot,

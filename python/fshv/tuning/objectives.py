@@ -57,17 +57,19 @@ def apply_gains(gains: Gains, values: Mapping[str, float]) -> Gains:
     return gains.replace(**changes)
 
 
-def _statistic(stat: str) -> Callable[[np.ndarray], float]:
+def _statistic(stat: str) -> Callable[..., Any]:
+    """``stat`` as ``f(values, axis=None)`` (a float over all values, an array along an
+    axis)."""
     fixed = {"mean": np.mean, "median": np.median, "max": np.max, "min": np.min, "std": np.std}
     if stat in fixed:
-        return lambda v: float(fixed[stat](v))
+        return fixed[stat]
     if stat.startswith("p"):
         try:
             q = float(stat[1:])
         except ValueError:
             q = math.nan
         if 0.0 <= q <= 100.0:
-            return lambda v: float(np.percentile(v, q))
+            return lambda v, axis=None: np.percentile(v, q, axis=axis)
     raise ValueError(
         f"unknown statistic {stat!r}: use one of mean, median, max, min, std or a percentile pNN"
     )
@@ -108,7 +110,12 @@ class Statistic:
                 f"{self.name}: the metric is NaN in {nan} of {len(v)} runs (e.g. never settled); "
                 "choose a metric every run defines, or pass a callable objective"
             )
-        return self._fn(v)
+        return float(self._fn(v))
+
+    def reduce(self, values: np.ndarray, axis: int) -> np.ndarray:
+        """The statistic of ``values`` along ``axis`` (per member of a front, say), as
+        :meth:`__call__` takes it of one batch's runs."""
+        return self._fn(values, axis=axis)
 
     def __repr__(self) -> str:
         return f"Statistic({self.name!r})"

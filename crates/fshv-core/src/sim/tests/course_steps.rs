@@ -117,7 +117,7 @@ fn the_metrics_compare_with_the_command_in_force() {
     assert!(near(30.0) && near(-20.0) && near(10.0));
     let [r, a] = m.rms_delta_rate_deg_s;
     close(
-        m.to_array()[35],
+        m.to_array()[crate::metrics::N_METRICS - 1],
         ((r * r + a * a) / 2.0).sqrt(),
         "rms_delta_rate_deg_s",
     );
