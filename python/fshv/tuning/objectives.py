@@ -114,7 +114,7 @@ class Statistic:
 
     def reduce(self, values: np.ndarray, axis: int) -> np.ndarray:
         """The statistic of ``values`` along ``axis`` (per member of a front, say), as
-        :meth:`__call__` takes it of one batch's runs."""
+        calling the statistic takes it of one batch's runs."""
         return self._fn(values, axis=axis)
 
     def __repr__(self) -> str:
