@@ -43,18 +43,77 @@ impl Zeros {
     }
 }
 
-/// A P Aᵀ + Q of a symmetric P (`sparse`: [`Zeros::a`] holds for A).
+/// The filter's P in two slots: a kernel writes the next P into the spare slot, which
+/// becomes the current one only once nothing can fail, so that an error leaves P as it
+/// was without the commit copying P's 288 bytes (about 2 % of a realistic run, in
+/// `memcpy`). Equal when the current slots are: the spare one holds nothing.
+#[derive(Debug, Clone, Copy)]
+pub(super) struct Slots<T> {
+    slot: [Cols<T, 6>; 2],
+    cur: usize,
+}
+
+impl<T: Real> Slots<T> {
+    pub(super) fn new(p: &Cols<T, 6>) -> Self {
+        Self {
+            slot: [*p; 2],
+            cur: 0,
+        }
+    }
+
+    /// The current P.
+    #[inline(always)]
+    pub(super) fn get(&self) -> &Cols<T, 6> {
+        &self.slot[self.cur & 1]
+    }
+
+    /// The current P, and the spare slot to write the next one into.
+    #[inline(always)]
+    pub(super) fn split(&mut self) -> (&Cols<T, 6>, &mut Cols<T, 6>) {
+        let [a, b] = &mut self.slot;
+        if self.cur & 1 == 0 {
+            (a, b)
+        } else {
+            (b, a)
+        }
+    }
+
+    /// The spare slot (written by [`split`](Self::split)'s caller) becomes the current P.
+    #[inline(always)]
+    pub(super) fn commit(&mut self) {
+        self.cur ^= 1;
+    }
+
+    /// The current P as a matrix.
+    pub(super) fn matrix(&self) -> nalgebra::Matrix6<T> {
+        nalgebra::Matrix6::from_data(nalgebra::ArrayStorage(*self.get()))
+    }
+
+    /// P := `p`.
+    pub(super) fn set(&mut self, p: &Cols<T, 6>) {
+        self.slot[self.cur & 1] = *p;
+    }
+}
+
+impl<T: Real> PartialEq for Slots<T> {
+    fn eq(&self, other: &Self) -> bool {
+        self.get() == other.get()
+    }
+}
+
+/// `out` := A P Aᵀ + Q of a symmetric P (`sparse`: [`Zeros::a`] holds for A).
 #[inline(always)]
 pub(super) fn propagate<T: Real>(
     a: &Cols<T, 6>,
     p: &Cols<T, 6>,
     q: &Cols<T, 6>,
     sparse: bool,
-) -> Cols<T, 6> {
+    out: &mut Cols<T, 6>,
+) {
     if sparse {
-        propagate_in::<T, true>(a, p, q)
+        propagate_in::<T, true>(a, p, q, out)
     } else {
-        propagate_dense(a, p, q)
+        propagate_dense(a, p, q, out)
     }
 }
 
@@ -62,8 +121,8 @@ pub(super) fn propagate<T: Real>(
 /// line: the tick's code keeps to the path it takes.
 #[cold]
 #[inline(never)]
-fn propagate_dense<T: Real>(a: &Cols<T, 6>, p: &Cols<T, 6>, q: &Cols<T, 6>) -> Cols<T, 6> {
-    propagate_in::<T, false>(a, p, q)
+fn propagate_dense<T: Real>(a: &Cols<T, 6>, p: &Cols<T, 6>, q: &Cols<T, 6>, out: &mut Cols<T, 6>) {
+    propagate_in::<T, false>(a, p, q, out)
 }
 
 /// [`propagate`], skipping [`Zeros::a`]'s zeros if `SPARSE`.
@@ -72,7 +131,8 @@ fn propagate_in<T: Real, const SPARSE: bool>(
     a: &Cols<T, 6>,
     p: &Cols<T, 6>,
     q: &Cols<T, 6>,
-) -> Cols<T, 6> {
+    dst: &mut Cols<T, 6>,
+) {
     // A P, column j = Σ_m A[:, m] P[m, j] (sparse: rows 0..4 so, rows 4..6 A_ii P[i, j])
     let mut ap = [[T::zero(); 6]; 6];
     for (apj, pj) in ap.iter_mut().zip(p) {
@@ -123,7 +183,7 @@ fn propagate_in<T: Real, const SPARSE: bool>(
         }
         *outj = col;
     }
-    symmetric_from_upper(&out)
+    symmetric_from_upper(&out, dst)
 }
 
 /// y += a · s, entry by entry (packed by LLVM). With −s it is y −= a · s to the bit.
@@ -140,19 +200,20 @@ pub(super) fn head<T, const N: usize>(v: &mut [T; 6]) -> &mut [T; N] {
     v.first_chunk_mut().unwrap()
 }
 
-/// The symmetric matrix of `m`'s upper triangle (m_ij for i ≤ j; the lower one is not
-/// read). Each column is gathered whole from the scalars it needs and then written whole:
-/// scalars written into columns that are next read as vectors would stall those loads
-/// (a load spanning several smaller stores is not forwarded from them).
+/// `out` := the symmetric matrix of `m`'s upper triangle (m_ij for i ≤ j; the lower one
+/// is not read). Each column is gathered whole from the scalars it needs and then written
+/// whole: scalars written into columns that are next read as vectors would stall those
+/// loads (a load spanning several smaller stores is not forwarded from them). Written in
+/// place, not returned: a returned P was built on the stack and then copied (`memcpy`).
 #[inline(always)]
-pub(super) fn symmetric_from_upper<T: Real>(m: &Cols<T, 6>) -> Cols<T, 6> {
-    let mut out = *m;
-    for (j, col) in out.iter_mut().enumerate() {
+pub(super) fn symmetric_from_upper<T: Real>(m: &Cols<T, 6>, out: &mut Cols<T, 6>) {
+    for (j, dst) in out.iter_mut().enumerate() {
+        let mut col = m[j];
         for (i, v) in col.iter_mut().enumerate().skip(j + 1) {
             *v = m[i][j];
         }
+        *dst = col;
     }
-    out
 }
 
 /// Whether every entry is finite. Their sum is finite if they are, save when it

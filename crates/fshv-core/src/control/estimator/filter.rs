@@ -146,19 +146,20 @@ pub(super) fn joseph<T: Real>(
     k: &Cols<T, 4>,
     r: &Matrix4<T>,
     r_diagonal: bool,
-) -> Cols<T, 6> {
+    out: &mut Cols<T, 6>,
+) {
     if r_diagonal {
-        joseph_in::<T, true>(p, k, r)
+        joseph_in::<T, true>(p, k, r, out)
     } else {
-        joseph_dense_r(p, k, r)
+        joseph_dense_r(p, k, r, out)
     }
 }
 
 /// [`joseph`] with an R that is not diagonal (hand-typed constants), out of line.
 #[cold]
 #[inline(never)]
-fn joseph_dense_r<T: Real>(p: &Cols<T, 6>, k: &Cols<T, 4>, r: &Matrix4<T>) -> Cols<T, 6> {
-    joseph_in::<T, false>(p, k, r)
+fn joseph_dense_r<T: Real>(p: &Cols<T, 6>, k: &Cols<T, 4>, r: &Matrix4<T>, out: &mut Cols<T, 6>) {
+    joseph_in::<T, false>(p, k, r, out)
 }
 
 /// [`joseph`], K R as K's columns times R_cc if `R_DIAGONAL`.
@@ -167,7 +168,8 @@ fn joseph_in<T: Real, const R_DIAGONAL: bool>(
     p: &Cols<T, 6>,
     k: &Cols<T, 4>,
     r: &Matrix4<T>,
-) -> Cols<T, 6> {
+    dst: &mut Cols<T, 6>,
+) {
     let mut m = [[T::zero(); 6]; 6];
     for (mj, pj) in m.iter_mut().zip(p) {
         let mut col = *pj;
@@ -221,5 +223,5 @@ fn joseph_in<T: Real, const R_DIAGONAL: bool>(
             column::<T, 6>(&m, k, &e, j)
         };
     }
-    symmetric_from_upper(&out)
+    symmetric_from_upper(&out, dst)
 }

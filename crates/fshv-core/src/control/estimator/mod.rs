@@ -59,7 +59,7 @@ use super::VesselMeasurement;
 use crate::error::Result;
 use crate::model::{Vessel, VesselModel};
 use crate::real::{c, Real};
-use covariance::{max_abs_diff, propagate, Cols, Zeros};
+use covariance::{max_abs_diff, propagate, Cols, Slots, Zeros};
 use nalgebra::{ArrayStorage, Matrix6, Matrix6x4, SVector, Vector2};
 
 /// Names of the slow channels [φ, ψ, p, r], as §13 calls them.
@@ -91,7 +91,7 @@ pub struct SlowEstimator<T: Real> {
     /// Kept estimate x⁻ (after step 1 of a tick: x⁺) of tick j = max(k − d, 0).
     x: [T; 6],
     /// Its covariance; while `steady`, P∞ (P⁺ is then P⁺∞, see [`Self::kept`]).
-    p: Matrix6<T>,
+    p: Slots<T>,
     /// δ̂ of ticks j … k − 1, oldest at `head` (a ring of [`MAX_DELAY`]).
     hist: [Vector2<T>; MAX_DELAY],
     head: usize,
@@ -144,12 +144,20 @@ impl<T: Real> SlowEstimator<T> {
         let p_inf = cols(&m.p_inf);
         let zeros = Zeros::of(cols(&m.a_d), &m.r);
         let steady_gain = filter::gain(p_inf, &m.r, [true; 4])?;
-        let p_post_inf = filter::joseph(p_inf, &steady_gain, &m.r, zeros.r);
+        let mut p_post_inf = [[T::zero(); 6]; 6];
+        filter::joseph(p_inf, &steady_gain, &m.r, zeros.r, &mut p_post_inf);
         // constants that do not solve the DARE (hand-typed, or of other sensors) are
         // used as a start only: the recursion then runs every tick, as MODEL.md §17 has
         // it, and converges to the true fixed point
         let tol = c::<T>(1e-9).max(T::default_epsilon() * c::<T>(1e3));
-        let p_next = propagate(cols(&m.a_d), &p_post_inf, cols(&m.q_d), zeros.a);
+        let mut p_next = [[T::zero(); 6]; 6];
+        propagate(
+            cols(&m.a_d),
+            &p_post_inf,
+            cols(&m.q_d),
+            zeros.a,
+            &mut p_next,
+        );
         let fixed_point = max_abs_diff(&p_next, p_inf) <= tol * m.p_inf.amax();
         Ok(Self {
             steady: fixed_point,
@@ -164,7 +172,7 @@ impl<T: Real> SlowEstimator<T> {
             model: VesselModel::new(nominal)?,
             m: *m,
             x: [T::zero(); 6],
-            p: m.p_inf,
+            p: Slots::new(cols(&m.p_inf)),
             hist: [Vector2::zeros(); MAX_DELAY],
             head: 0,
             len: 0,
@@ -193,7 +201,7 @@ impl<T: Real> SlowEstimator<T> {
     /// Back to the start of a run: the next call is tick 0 (x⁻ := [y_0, 0, 0], P⁻ := P∞).
     pub fn reset(&mut self) {
         self.x = [T::zero(); 6];
-        self.p = self.m.p_inf;
+        self.p.set(cols(&self.m.p_inf));
         self.hist = [Vector2::zeros(); MAX_DELAY];
         self.head = 0;
         self.len = 0;
@@ -216,7 +224,11 @@ impl<T: Real> SlowEstimator<T> {
     /// The kept estimate (of tick max(k − d, 0)) and its covariance.
     pub fn kept(&self) -> (SVector<T, 6>, Matrix6<T>) {
         let post_inf = self.steady && self.corrected_k && self.k >= self.par.delay;
-        let p = if post_inf { self.p_post_inf } else { self.p };
+        let p = if post_inf {
+            self.p_post_inf
+        } else {
+            self.p.matrix()
+        };
         (self.x.into(), p)
     }
 

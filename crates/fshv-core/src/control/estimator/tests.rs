@@ -234,15 +234,19 @@ fn sparse_kernels_are_the_dense_ones() {
             1e-6 * (1.0 + (i * j) as f64 + (i + j) as f64 * 0.3) + if i == j { 1e-4 } else { 0.0 }
         })
     });
-    assert_eq!(
-        covariance::propagate(&a, &p, &q, true),
-        covariance::propagate(&a, &p, &q, false)
-    );
+    let propagate = |sparse| {
+        let mut out = [[f64::NAN; 6]; 6];
+        covariance::propagate(&a, &p, &q, sparse, &mut out);
+        out
+    };
+    assert_eq!(propagate(true), propagate(false));
     let k = filter::gain(&p, &m.r, [true, false, true, true]).unwrap();
-    assert_eq!(
-        filter::joseph(&p, &k, &m.r, true),
-        filter::joseph(&p, &k, &m.r, false)
-    );
+    let joseph = |r_diagonal| {
+        let mut out = [[f64::NAN; 6]; 6];
+        filter::joseph(&p, &k, &m.r, r_diagonal, &mut out);
+        out
+    };
+    assert_eq!(joseph(true), joseph(false));
     // an A_d without them takes the dense path
     let mut dense = m;
     dense.a_d[(4, 0)] = 1e-9;

@@ -36,7 +36,7 @@ impl<T: Real> SlowEstimator<T> {
         if !corrected {
             return self.predict_and_keep(x, [false; 4], false);
         }
-        let p = cols(&self.p);
+        let p = self.p.get();
         let (nu, kept) = filter::innovations(&x, p, &self.m.r, &y, self.par.gate);
         let rejected = [!kept[0], !kept[1], !kept[2], !kept[3]];
         if self.steady && kept == [true; 4] {
@@ -48,10 +48,12 @@ impl<T: Real> SlowEstimator<T> {
         let k = filter::gain(p, &self.m.r, kept)?;
         x = filter::add_gain(&x, &k, &nu);
         check_state(&x)?;
-        let post = filter::joseph(p, &k, &self.m.r, self.zeros.r);
-        check_covariance(&post)?;
+        let (p, post) = self.p.split();
+        filter::joseph(p, &k, &self.m.r, self.zeros.r, post);
+        check_covariance(post)?;
         let out = self.predict_and_keep(x, rejected, true)?;
-        (self.p.data.0, self.steady) = (post, false);
+        self.p.commit();
+        self.steady = false;
         Ok(out)
     }
 
@@ -113,12 +115,14 @@ impl<T: Real> SlowEstimator<T> {
         // thing that can fail
         if advanced && !self.steady {
             let m = &self.m;
-            let prior = propagate(cols(&m.a_d), cols(&self.p), cols(&m.q_d), self.zeros.a);
-            check_covariance(&prior)?;
-            if self.fixed_point && max_abs_diff(&prior, cols(&m.p_inf)) <= self.steady_tol {
-                (self.p, self.steady) = (m.p_inf, true);
+            let (p, prior) = self.p.split();
+            propagate(cols(&m.a_d), p, cols(&m.q_d), self.zeros.a, prior);
+            check_covariance(prior)?;
+            if self.fixed_point && max_abs_diff(prior, cols(&m.p_inf)) <= self.steady_tol {
+                self.p.set(cols(&m.p_inf));
+                self.steady = true;
             } else {
-                self.p.data.0 = prior;
+                self.p.commit();
             }
         }
         // nothing fails past here: the history is written in place (no copy of its ring)

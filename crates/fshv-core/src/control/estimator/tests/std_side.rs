@@ -165,12 +165,12 @@ fn a_dropped_channel_grows_p_and_the_filter_recovers() {
         let out = e.correct_and_predict(&meas(y)).unwrap();
         assert_eq!(out.rejected[3], dropped, "tick {k}");
         if dropped {
-            peak = peak.max(e.p[(3, 3)] / p_inf[(3, 3)]);
+            peak = peak.max(e.p.matrix()[(3, 3)] / p_inf[(3, 3)]);
         }
         e.advance(&Vector2::zeros()).unwrap();
         truth.step();
         if k == 2999 {
-            err_after = (e.p - p_inf).norm() / p_inf.norm();
+            err_after = (e.p.matrix() - p_inf).norm() / p_inf.norm();
         }
     }
     eprintln!("yaw-rate gyro out for 10 s: P_rr grows to {peak:.2} × P∞_rr; |P − P∞|/|P∞| 15 s after it returns {err_after:e}");
@@ -203,7 +203,7 @@ fn a_spike_is_rejected_by_the_gate_and_ungated_it_is_not() {
             e.advance(&Vector2::zeros()).unwrap();
             truth.step();
         }
-        let sigma_r = e.p[(3, 3)].sqrt();
+        let sigma_r = e.p.matrix()[(3, 3)].sqrt();
         eprintln!("gate {gate}: 5°/s spikes on r, max |r̂⁺ − r| at a spike {:.1} posterior σ_r; {false_rejections} false rejections of 7,920", worst / sigma_r);
         // A kept spike moves r̂ by K_rr · 5°/s, tens of σ; a rejected one not at all.
         assert_eq!(worst < 4.0 * sigma_r, gate.is_finite());
