@@ -6,7 +6,7 @@
 //! - [`flap_limits`] (`no_std`, heap-free): the servo's deflection stops and rate
 //!   limits, projected after every substep, and their per-run counts (MODEL.md §12);
 //! - [`sensors`] (std): bias, noise, quantisation and delay of the measurements
-//!   (MODEL.md §13);
+//!   (MODEL.md §13), the quantiser's arithmetic in `quantise`;
 //! - [`faults`] (std): dropouts, stuck sensors and spikes of the slow channels (MODEL.md §18),
 //!   applied by the sensor model after its chain.
 //!
@@ -19,5 +19,7 @@ pub mod faults;
 pub mod flap_limits;
 #[cfg(feature = "std")]
 mod noise;
+#[cfg(feature = "std")]
+mod quantise;
 #[cfg(feature = "std")]
 pub mod sensors;

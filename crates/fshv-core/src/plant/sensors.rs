@@ -26,6 +26,7 @@
 //! nothing else.
 use super::faults::{FaultLine, FaultList};
 use super::noise::Normals;
+use super::quantise::{quotient_rounded, quotient_rounded_exact, reciprocal};
 use crate::control::EstimatorParams;
 use crate::error::{check, Result};
 
@@ -209,6 +210,9 @@ struct Chain {
     noisy: [u64; 4],
     /// q, or 1 where absent (the quotient is then computed and not used).
     quantum: [f64; 4],
+    /// fl(1/q) for [`quotient_rounded`], NaN where it is not a normal float (the exact
+    /// path is then always taken).
+    inv_quantum: [f64; 4],
     /// All ones where a quantum is set.
     quantised: [u64; 4],
     /// d + 1 of each channel: its delay line's length (1: no delay).
@@ -237,6 +241,7 @@ impl Chain {
             sigma: core::array::from_fn(|i| spec.noise[ch(i)].unwrap_or(0.0)),
             noisy: core::array::from_fn(|i| mask(spec.noise[ch(i)].is_some_and(|s| s != 0.0))),
             quantum: core::array::from_fn(|i| spec.quantum[ch(i)].unwrap_or(1.0)),
+            inv_quantum: core::array::from_fn(|i| reciprocal(spec.quantum[ch(i)].unwrap_or(1.0))),
             quantised: core::array::from_fn(|i| mask(spec.quantum[ch(i)].is_some())),
             len,
             delayed: len.iter().any(|l| *l > 1),
@@ -269,30 +274,25 @@ impl Chain {
                 }
             }
             if quantised {
-                for i in pair {
-                    let q = self.quantum[i];
-                    v[i] = select(self.quantised[i], q * round_half_away(v[i] / q), v[i]);
+                // round(v / q) by a product, off the substep's chain of dependent
+                // operations the division was on; where the product may round otherwise
+                // (never, in practice) a call divides, and being a call it keeps LLVM
+                // from folding the two paths into selects (which would wait for both)
+                let (mut r, mut sure) = ([0.0; 2], [false; 2]);
+                for k in 0..2 {
+                    (r[k], sure[k]) = quotient_rounded(v[2 * p + k], self.inv_quantum[2 * p + k]);
+                }
+                if !(sure[0] & sure[1]) {
+                    for k in 0..2 {
+                        r[k] = quotient_rounded_exact(v[2 * p + k], self.quantum[2 * p + k]);
+                    }
+                }
+                for (k, i) in pair.enumerate() {
+                    v[i] = select(self.quantised[i], self.quantum[i] * r[k], v[i]);
                 }
             }
         }
         v
-    }
-}
-
-/// x rounded to an integer, halves away from zero: `f64::round` bit for bit (tested),
-/// without its libm call (x86-64's baseline has no rounding instruction) and without
-/// branches, so that the four channels of a sample round as one vector.
-#[inline(always)]
-pub(crate) fn round_half_away(x: f64) -> f64 {
-    const BIG: f64 = 4_503_599_627_370_496.0; // 2^52: from here on every float is whole
-    let a = x.abs();
-    let r = (a + BIG) - BIG; // to nearest, ties to even (exact below 2^52)
-    let r = if r - a == -0.5 { r + 1.0 } else { r }; // ties away from zero instead
-                                                     // −0.3 rounds to −0.0, as `round` does; beyond 2^52 (and ±∞) x itself, NaN quieted
-    if a < BIG {
-        r.copysign(x)
-    } else {
-        x + 0.0
     }
 }
 
@@ -447,48 +447,5 @@ impl SensorSpec {
         };
         par.validate()?;
         Ok(par)
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::round_half_away;
-
-    #[test]
-    fn round_half_away_is_std_round_bit_for_bit() {
-        let mut x = 0x9e37_79b9_7f4a_7c15u64;
-        let mut draws = Vec::new();
-        for _ in 0..200_000 {
-            // xorshift bits as floats of every magnitude, and halves near integers
-            x ^= x << 13;
-            x ^= x >> 7;
-            x ^= x << 17;
-            let f = f64::from_bits(x);
-            draws.push(f);
-            draws.push((x % 20_001) as f64 / 2.0 - 5_000.0);
-        }
-        let edges = [
-            0.0,
-            -0.0,
-            0.5,
-            -0.5,
-            0.49999999999999994,
-            -0.49999999999999994,
-            1.5,
-            2.5,
-            -2.5,
-            4_503_599_627_370_495.5,
-            4_503_599_627_370_496.0,
-            -4_503_599_627_370_497.0,
-            f64::MAX,
-            f64::MIN_POSITIVE,
-            -5e-324,
-            f64::INFINITY,
-            f64::NEG_INFINITY,
-        ];
-        for v in edges.into_iter().chain(draws) {
-            assert_eq!(round_half_away(v).to_bits(), v.round().to_bits(), "{v:e}");
-        }
-        assert!(round_half_away(f64::NAN).is_nan());
     }
 }

@@ -1,0 +1,193 @@
+//! The quantiser of MODEL.md §13, q · round(x / q) with round halves away from zero,
+//! bit for bit without a division on the substep's path.
+//!
+//! The quotient feeds the servo's measured δ, which the DOB turns into the next u_c: a
+//! chain of dependent operations that sets a substep's time, and a division is the
+//! longest link of it (about 14 cycles). fl(x · fl(1/q)) takes its place wherever it
+//! provably rounds to the same integer ([`quotient_rounded`]); elsewhere (ties, huge
+//! quotients, NaN) the caller divides, out of line, so that the test stays a predicted
+//! branch off that chain.
+
+/// 2⁵²: from here on every float is whole.
+const BIG: f64 = 4_503_599_627_370_496.0;
+
+/// fl(1/q) where it is a normal float (its relative error is then at most u = 2⁻⁵³),
+/// else NaN (then [`quotient_rounded`] is never sure).
+pub(super) fn reciprocal(q: f64) -> f64 {
+    let inv = 1.0 / q;
+    if inv.is_normal() {
+        inv
+    } else {
+        f64::NAN
+    }
+}
+
+/// round_half_away(fl(v / q)) from `inv_q` = [`reciprocal`]`(q)` without the division,
+/// and whether it is certainly that. fl(v · inv_q) is within 2u|v/q| of v/q (two
+/// roundings) and fl(v/q) within u|v/q|; so when fl(v · inv_q) is farther than
+/// 2⁻⁵⁰ = 8u times itself from every half-integer, both round to the same integer and
+/// neither is a tie. Otherwise (ties and their neighbours, |v/q| ≥ 2⁴⁹, NaN, ±∞, no
+/// reciprocal) the flag is false and the value is not to be used. The sign is v's, as
+/// the quotient's is (q > 0), ±0 included.
+#[inline(always)]
+pub(super) fn quotient_rounded(v: f64, inv_q: f64) -> (f64, bool) {
+    let y = v * inv_q;
+    let a = y.abs();
+    let r = (a + BIG) - BIG; // to nearest, exact below 2^52
+    let margin = 0.5 - (a - r).abs(); // a − r is exact where it matters (|a − r| ≤ 1/2)
+    let sure = margin > a * f64::from_bits(0x3cd0_0000_0000_0000); // 2^-50
+    (r.copysign(y), sure)
+}
+
+/// round_half_away(fl(v / q)): the reference, out of line (a call, so that LLVM cannot
+/// fold both paths into selects that would wait for the division).
+#[cold]
+#[inline(never)]
+pub(super) fn quotient_rounded_exact(v: f64, q: f64) -> f64 {
+    round_half_away(v / q)
+}
+
+/// x rounded to an integer, halves away from zero: `f64::round` bit for bit (tested),
+/// without its libm call (x86-64's baseline has no rounding instruction) and without
+/// branches, so that the four channels of a sample round as one vector.
+#[inline(always)]
+pub(super) fn round_half_away(x: f64) -> f64 {
+    let a = x.abs();
+    let r = (a + BIG) - BIG; // to nearest, ties to even (exact below 2^52)
+    let r = if r - a == -0.5 { r + 1.0 } else { r }; // ties away from zero instead
+                                                     // −0.3 rounds to −0.0, as `round` does; beyond 2^52 (and ±∞) x itself, NaN quieted
+    if a < BIG {
+        r.copysign(x)
+    } else {
+        x + 0.0
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// xorshift64: test draws without a dependency.
+    fn xorshift(x: &mut u64) -> u64 {
+        *x ^= *x << 13;
+        *x ^= *x >> 7;
+        *x ^= *x << 17;
+        *x
+    }
+
+    #[test]
+    fn quotient_rounded_is_the_division_wherever_it_is_sure() {
+        let mut x = 0x2545_f491_4f6c_dd1du64;
+        let deg = core::f64::consts::PI / 180.0;
+        let mut quanta = vec![
+            0.05 * deg,
+            0.01 * deg,
+            0.1,
+            1.0,
+            3.0,
+            1e-300,
+            1e300,
+            f64::MAX,
+        ];
+        quanta.extend((0..40).map(|_| f64::from_bits(xorshift(&mut x) >> 2))); // 0 < q < ∞
+        let (mut sure, mut total, mut naive_wrong) = (0u64, 0u64, 0u64);
+        for &q in &quanta {
+            let inv = reciprocal(q);
+            let mut check = |v: f64| {
+                let (r, ok) = quotient_rounded(v, inv);
+                let exact = round_half_away(v / q);
+                total += 1;
+                if (v * (1.0 / q)).round().to_bits() != exact.to_bits() {
+                    naive_wrong += 1; // the product alone would be wrong here
+                }
+                if ok {
+                    sure += 1;
+                    assert_eq!(r.to_bits(), exact.to_bits(), "v = {v:e}, q = {q:e}");
+                }
+            };
+            for _ in 0..20_000 {
+                // measurements of every scale, and the neighbours of ties k + 1/2
+                let bits = xorshift(&mut x);
+                check(f64::from_bits(bits));
+                let k = (bits % 4_001) as f64 - 2_000.0;
+                let tie = (k + 0.5) * q;
+                let mut near = tie;
+                for _ in 0..(bits >> 60) {
+                    near = f64::from_bits(near.to_bits() + 1);
+                }
+                check(tie);
+                check(near);
+                check(-near);
+                check(f64::from_bits(tie.to_bits().wrapping_sub(bits >> 62)));
+            }
+            for v in [
+                0.0,
+                -0.0,
+                f64::INFINITY,
+                f64::NEG_INFINITY,
+                f64::NAN,
+                5e-324,
+                -1e-310,
+            ] {
+                check(v);
+            }
+        }
+        assert!(naive_wrong > 0, "no draw where the guard matters");
+        assert!(sure > total / 5, "the product was sure of {sure} draws of {total}");
+    }
+
+    #[test]
+    fn ordinary_measurements_take_the_product() {
+        // δ within the stops at a 0.05° quantum: the exact path is the exception
+        let q = 0.05 * core::f64::consts::PI / 180.0;
+        let inv = reciprocal(q);
+        let mut x = 7u64;
+        let n = 100_000;
+        let sure = (0..n)
+            .filter(|_| {
+                let u = (xorshift(&mut x) >> 11) as f64 / (1u64 << 53) as f64;
+                quotient_rounded((u - 0.5) * 0.9, inv).1
+            })
+            .count();
+        assert!(sure >= n - 10, "{sure} of {n}");
+        assert!(reciprocal(1e-310).is_nan() && reciprocal(f64::MIN_POSITIVE / 4.0).is_nan());
+    }
+
+    #[test]
+    fn round_half_away_is_std_round_bit_for_bit() {
+        let mut x = 0x9e37_79b9_7f4a_7c15u64;
+        let mut draws = Vec::new();
+        for _ in 0..200_000 {
+            // xorshift bits as floats of every magnitude, and halves near integers
+            x ^= x << 13;
+            x ^= x >> 7;
+            x ^= x << 17;
+            let f = f64::from_bits(x);
+            draws.push(f);
+            draws.push((x % 20_001) as f64 / 2.0 - 5_000.0);
+        }
+        let edges = [
+            0.0,
+            -0.0,
+            0.5,
+            -0.5,
+            0.49999999999999994,
+            -0.49999999999999994,
+            1.5,
+            2.5,
+            -2.5,
+            4_503_599_627_370_495.5,
+            4_503_599_627_370_496.0,
+            -4_503_599_627_370_497.0,
+            f64::MAX,
+            f64::MIN_POSITIVE,
+            -5e-324,
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+        ];
+        for v in edges.into_iter().chain(draws) {
+            assert_eq!(round_half_away(v).to_bits(), v.round().to_bits(), "{v:e}");
+        }
+        assert!(round_half_away(f64::NAN).is_nan());
+    }
+}
