@@ -31,12 +31,15 @@ pub(super) fn reciprocal(q: f64) -> f64 {
 /// the quotient's is (q > 0), ±0 included.
 #[inline(always)]
 pub(super) fn quotient_rounded(v: f64, inv_q: f64) -> (f64, bool) {
+    const TOINT: f64 = 6_755_399_441_055_744.0; // 1.5 · 2^52: adding it rounds to an integer
+    const SIGN: u64 = 1 << 63;
     let y = v * inv_q;
-    let a = y.abs();
-    let r = (a + BIG) - BIG; // to nearest, exact below 2^52
-    let margin = 0.5 - (a - r).abs(); // a − r is exact where it matters (|a − r| ≤ 1/2)
-    let sure = margin > a * f64::from_bits(0x3cd0_0000_0000_0000); // 2^-50
-    (r.copysign(y), sure)
+    let r = (y + TOINT) - TOINT; // to nearest, exact for |y| < 2^51; −0.4 gives +0
+    let margin = 0.5 - (y - r).abs(); // y − r is exact where it matters (|y − r| ≤ 1/2)
+    let sure = margin > y.abs() * f64::from_bits(0x3cd0_0000_0000_0000); // 2^-50
+                                                                         // y's sign back on a zero (r has it otherwise): one operation on the substep's
+                                                                         // chain, where copysign is two
+    (f64::from_bits(r.to_bits() | (y.to_bits() & SIGN)), sure)
 }
 
 /// round_half_away(fl(v / q)): the reference, out of line (a call, so that LLVM cannot
@@ -133,7 +136,10 @@ mod tests {
             }
         }
         assert!(naive_wrong > 0, "no draw where the guard matters");
-        assert!(sure > total / 5, "the product was sure of {sure} draws of {total}");
+        assert!(
+            sure > total / 5,
+            "the product was sure of {sure} draws of {total}"
+        );
     }
 
     #[test]
