@@ -23,12 +23,13 @@ pub(super) fn reciprocal(q: f64) -> f64 {
 }
 
 /// round_half_away(fl(v / q)) from `inv_q` = [`reciprocal`]`(q)` without the division,
-/// and whether it is certainly that. fl(v · inv_q) is within 2u|v/q| of v/q (two
+/// and whether it is certainly that. fl(v · inv_q) is within (2u + u²)|v/q| of v/q (two
 /// roundings) and fl(v/q) within u|v/q|; so when fl(v · inv_q) is farther than
 /// 2⁻⁵⁰ = 8u times itself from every half-integer, both round to the same integer and
-/// neither is a tie. Otherwise (ties and their neighbours, |v/q| ≥ 2⁴⁹, NaN, ±∞, no
-/// reciprocal) the flag is false and the value is not to be used. The sign is v's, as
-/// the quotient's is (q > 0), ±0 included.
+/// neither is a tie. A product that underflows is off by at most 2⁻¹⁰⁷⁵, but then both
+/// round to ±0 (and the margin is ½). Otherwise (ties and their neighbours,
+/// |v/q| ≥ 2⁴⁹, NaN, ±∞, no reciprocal) the flag is false and the value is not to be
+/// used. The sign is v's, as the quotient's is (q > 0), ±0 included.
 #[inline(always)]
 pub(super) fn quotient_rounded(v: f64, inv_q: f64) -> (f64, bool) {
     const TOINT: f64 = 6_755_399_441_055_744.0; // 1.5 · 2^52: adding it rounds to an integer
@@ -92,7 +93,13 @@ mod tests {
             1e300,
             f64::MAX,
         ];
-        quanta.extend((0..40).map(|_| f64::from_bits(xorshift(&mut x) >> 2))); // 0 < q < ∞
+        // random quanta of every magnitude, 0 < q < ∞
+        while quanta.len() < 48 {
+            let q = f64::from_bits(xorshift(&mut x) >> 1);
+            if q.is_finite() && q > 0.0 {
+                quanta.push(q);
+            }
+        }
         let (mut sure, mut total, mut naive_wrong) = (0u64, 0u64, 0u64);
         for &q in &quanta {
             let inv = reciprocal(q);
@@ -112,7 +119,9 @@ mod tests {
                 // measurements of every scale, and the neighbours of ties k + 1/2
                 let bits = xorshift(&mut x);
                 check(f64::from_bits(bits));
-                let k = (bits % 4_001) as f64 - 2_000.0;
+                // k up to ±2000, and up to ±2^50 for one draw in four
+                let span: u64 = if bits & 3 == 0 { 1 << 50 } else { 2_000 };
+                let k = (bits >> 8) as f64 % (2.0 * span as f64 + 1.0) - span as f64;
                 let tie = (k + 0.5) * q;
                 let mut near = tie;
                 for _ in 0..(bits >> 60) {

@@ -46,8 +46,8 @@ impl Zeros {
 /// The filter's P in two slots: a kernel writes the next P into the spare slot, which
 /// becomes the current one only once nothing can fail, so that an error leaves P as it
 /// was without the commit copying P's 288 bytes (about 2 % of a realistic run, in
-/// `memcpy`). Equal when the current slots are: the spare one holds nothing.
-#[derive(Debug, Clone, Copy)]
+/// `memcpy`). Equal, and printed, by the current slot alone: the spare one holds nothing.
+#[derive(Clone, Copy)]
 pub(super) struct Slots<T> {
     slot: [Cols<T, 6>; 2],
     cur: usize,
@@ -92,6 +92,12 @@ impl<T: Real> Slots<T> {
     /// P := `p`.
     pub(super) fn set(&mut self, p: &Cols<T, 6>) {
         self.slot[self.cur & 1] = *p;
+    }
+}
+
+impl<T: Real> core::fmt::Debug for Slots<T> {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        self.get().fmt(f)
     }
 }
 

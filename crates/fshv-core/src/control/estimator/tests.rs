@@ -138,6 +138,35 @@ fn errors_leave_the_state_untouched() {
 }
 
 #[test]
+fn an_overflowing_time_update_leaves_the_state_untouched() {
+    // A_d = 1e200 I: P⁻ = A_d P⁺ A_dᵀ + Q_d overflows in `advance`, after the kernel has
+    // written the covariance's spare slot; the estimator must still equal what it was
+    let m = EstimatorMatrices {
+        a_d: Matrix6::identity() * 1e200,
+        q_d: Matrix6::identity() * 1e-4,
+        r: Matrix4::identity() * 1e-2,
+        p_inf: Matrix6::identity(),
+    };
+    let par = EstimatorParams {
+        delay: 0, // the time update from tick 0 on
+        ..EstimatorParams::TYPICAL
+    };
+    let mut e = SlowEstimator::from_matrices(&par, Vessel::TABLE1, &m)
+        .expect("finite constants (not a fixed point: the recursion runs)");
+    e.correct_and_predict(&meas([0.01, 0.1, 0.0, 0.0])).unwrap();
+    let (before, kept) = (e, e.kept());
+    let err = e.advance(&Vector2::new(0.01, 0.0)).unwrap_err();
+    assert!(err.to_string().contains("estimator covariance"), "{err}");
+    assert_eq!(e, before);
+    assert_eq!(e.kept(), kept);
+    assert_eq!(
+        format!("{e:?}"),
+        format!("{before:?}"),
+        "Debug shows the current P only"
+    );
+}
+
+#[test]
 fn empty_kept_set_changes_nothing_and_masking_zeros_the_left_out_columns() {
     let mut e = plain(0);
     e.correct_and_predict(&meas([0.0; 4])).unwrap();
