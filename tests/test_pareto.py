@@ -91,9 +91,14 @@ def test_coverage():
     assert coverage(incomparable_b, incomparable_a) == 0.0
     assert coverage(np.empty((0, 2)), b) == 0.0
     rng = np.random.default_rng(0)
+    seen = set()
     for _ in range(20):
-        x, y = rng.random((8, 3)), rng.random((5, 3))
-        assert 0.0 <= coverage(x, y) <= 1.0
+        # coarse grids, so that ties (weak dominance) occur; against the definition
+        x, y = rng.integers(0, 4, (8, 3)), rng.integers(0, 4, (5, 3))
+        covered = [any(np.all(a <= b) for a in x) for b in y]
+        assert coverage(x, y) == pytest.approx(np.mean(covered))
+        seen.add(coverage(x, y))
+    assert len(seen) > 2, "the draws should give several coverages"
 
 
 def test_knee():

@@ -266,7 +266,7 @@ fn the_projection_is_bitwise_the_one_as_written_and_acts_only_where_it_may() {
         ]);
     }
     let vals: Vec<f64> = vals.iter().flat_map(|&v| [v, -v]).collect();
-    let mut n = 0;
+    let mut acting = [0usize; 2]; // pairs where may_act is false, true
     for l in &limits {
         let bounds = l.bounds();
         for &d0 in &vals {
@@ -282,6 +282,7 @@ fn the_projection_is_bitwise_the_one_as_written_and_acts_only_where_it_may() {
                 let at = format!("{l:?} at δ = {d:?}, δ̇ = {r:?}");
                 assert_eq!(got, expected, "{at}");
                 assert_eq!(bits([dv[0], dv[1]], [rv[0], rv[1]]), bits(de, re), "{at}");
+                acting[usize::from(may)] += 1;
                 if !may {
                     // nothing may act: the projection leaves every bit and counts nothing
                     assert_eq!(
@@ -290,10 +291,12 @@ fn the_projection_is_bitwise_the_one_as_written_and_acts_only_where_it_may() {
                         "{at}"
                     );
                 }
-                n += 1;
             }
         }
     }
-    // every limit against every (δ, δ̇) pair of the values: none skipped
-    assert_eq!(n, limits.len() * vals.len() * vals.len());
+    // the shortcut was taken and not taken: both branches were compared with the oracle
+    assert!(
+        acting[0] > 0 && acting[1] > 0,
+        "may_act false / true: {acting:?}"
+    );
 }
