@@ -5,8 +5,9 @@
 //!
 //! ψ_c below is the command in force at each sample: the run's `course`, and with
 //! [`CourseSteps`] the course of the last step whose t_s has come (the engine's rule,
-//! [`CourseSchedule`]), so every metric that compares with the command compares with
-//! the one the vessel was steering to at that sample.
+//! [`CourseSchedule`], which hands each step to [`MetricsAcc::step_to`] at the sample it
+//! takes effect), so every metric that compares with the command compares with the one
+//! the vessel was steering to at that sample.
 //!
 //! - heading error: ψ_d − ψ wrapped to [−180°, 180°) (tracking of the reference);
 //! - settling time: first sample time after which |ψ_c − ψ| stays within
@@ -43,6 +44,7 @@
 //!   surfaces' slow samples (each metric is appended at the end, so that every older
 //!   column keeps its position).
 
+#[cfg(doc)]
 use crate::control::{CourseSchedule, CourseSteps};
 use crate::plant::flap_limits::{LimitMetrics, LIMIT_METRIC_NAMES};
 
@@ -223,8 +225,6 @@ impl Metrics {
 pub struct MetricsAcc {
     /// ψ_c in force, rad.
     command: f64,
-    /// The course steps still to come.
-    schedule: CourseSchedule,
     steady_from: f64,
     n: usize,
     sum_e2: f64,
@@ -249,16 +249,8 @@ pub struct MetricsAcc {
 impl MetricsAcc {
     /// For a run towards `command` (rad) lasting `duration` (s).
     pub fn new(command: f64, duration: f64) -> Self {
-        Self::with_steps(command, &CourseSteps::NONE, 1.0, duration)
-    }
-
-    /// For a run towards `command` (rad), then each of `steps` in turn at ticks of
-    /// `slow_dt` (s, the engine's rule of when a step takes effect), lasting `duration`
-    /// (s).
-    pub fn with_steps(command: f64, steps: &CourseSteps, slow_dt: f64, duration: f64) -> Self {
         Self {
             command,
-            schedule: CourseSchedule::new(steps, slow_dt),
             steady_from: STEADY_WINDOW * duration,
             n: 0,
             sum_e2: 0.0,
@@ -281,6 +273,16 @@ impl MetricsAcc {
         }
     }
 
+    /// From the next sample on, the command is `course` (rad): a course step took effect
+    /// there ([`Sample::course_step`](crate::sim::Sample::course_step)). Settling is
+    /// judged after the last step, so a step starts it anew, even one to the course
+    /// already in force.
+    #[inline]
+    pub fn step_to(&mut self, course: f64) {
+        self.command = course;
+        self.settled_since = None;
+    }
+
     /// One logged sample with the rates the seakeeping measures need: time, (roll, heading,
     /// roll rate) (rad, rad/s), reference heading (rad), δ (rad), δ̇ (rad/s), u_c.
     #[inline]
@@ -293,11 +295,6 @@ impl MetricsAcc {
         delta_rate: [f64; 2],
         u_c: [f64; 2],
     ) {
-        if let Some(course) = self.schedule.switch(t) {
-            self.command = course;
-            // settling is judged after the last step: a step starts it anew
-            self.settled_since = None;
-        }
         let e = crate::real::wrap_pi(yaw_ref - yaw).to_degrees();
         self.n += 1;
         self.sum_e2 += e * e;

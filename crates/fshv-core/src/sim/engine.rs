@@ -251,7 +251,8 @@ impl<'a, T: Real> Engine<'a, T> {
     ) -> core::result::Result<(Sample, Option<Stop>), Stop> {
         let plant = &mut self.plant;
         let t = plant.tick_time();
-        if let Some(course) = self.schedule.switch(t) {
+        let course_step = self.schedule.switch(t);
+        if let Some(course) = course_step {
             // the reference steps towards the command in force at t_k
             self.course = c(course);
         }
@@ -361,6 +362,7 @@ impl<'a, T: Real> Engine<'a, T> {
             tau,
             measured,
             estimated,
+            course_step,
         };
         if last {
             return Ok((sample, None));

@@ -229,6 +229,9 @@ pub struct Sample {
     /// What the slow estimator handed the slow controller at t_k (MODEL.md §17), None
     /// without one.
     pub estimated: Option<Estimated>,
+    /// The course (rad) a step of [`RunOptions::course_steps`](super::RunOptions::course_steps)
+    /// commands from t_k on, at the tick it takes effect; None at the others.
+    pub course_step: Option<f64>,
 }
 
 /// The slow estimator's output at one tick (MODEL.md §17–18).

@@ -213,12 +213,7 @@ impl Simulator {
                 rejected: Vec::with_capacity(cap),
             });
         }
-        let mut acc = MetricsAcc::with_steps(
-            o.course,
-            &o.course_steps,
-            self.cfg.slow_dt,
-            n as f64 * self.cfg.slow_dt,
-        );
+        let mut acc = MetricsAcc::new(o.course, n as f64 * self.cfg.slow_dt);
         for k in 0..=n {
             if k % CANCEL_EVERY == CANCEL_EVERY - 1 && cancel() {
                 return Err(Error::Cancelled);
@@ -226,6 +221,9 @@ impl Simulator {
             let res = eng.tick(k == n, log.fast.as_mut());
             let stop = match res {
                 Ok((s, stop)) => {
+                    if let Some(course) = s.course_step {
+                        acc.step_to(course);
+                    }
                     acc.push(
                         s.t,
                         [s.x[0], s.x[1], s.x[2]],
