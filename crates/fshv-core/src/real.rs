@@ -30,6 +30,12 @@ pub fn sgn<T: Real>(x: T) -> T {
     }
 }
 
+/// 1.5 · 2⁵²: x + TOINT − TOINT rounds |x| < 2⁵¹ to the nearest integer (ties to even)
+/// exactly, in any IEEE double arithmetic, without a rounding instruction (x86-64's
+/// baseline has none); its low bits then hold the integer.
+#[cfg(feature = "std")] // the sea's sine and the sensors' arithmetic, the simulator's
+pub(crate) const TOINT: f64 = 6_755_399_441_055_744.0;
+
 /// Wraps an angle to [−π, π) (the heading error of MODEL.md §4).
 #[inline(always)]
 pub fn wrap_pi<T: Real>(x: T) -> T {

@@ -208,7 +208,6 @@ mod tests {
         );
         assert!(s.before(16.5).is_ok() && CourseSteps::NONE.before(1e-9).is_ok());
         assert!(CourseSteps::new(&[]).unwrap().is_empty());
-        assert_eq!(CourseSteps::default(), CourseSteps::NONE);
     }
 
     #[test]

@@ -23,6 +23,7 @@
 //! s = f/(2 + f), < 1 ulp), sin x and cos x fdlibm's kernels on [−π/4, π/4] (< 1 ulp).
 //! Every operation is an IEEE one (no fused multiply-add), so the AVX2 build used on
 //! CPUs that have it gives the portable build's bits.
+use crate::real::TOINT;
 use rand::SeedableRng;
 use rand_xoshiro::Xoshiro256PlusPlus;
 
@@ -294,7 +295,6 @@ const C: [f64; 6] = [
 /// (cos 2πu, sin 2πu) for u in [0, 1).
 #[inline(always)]
 pub(crate) fn sincos_turn(u: f64) -> (f64, f64) {
-    const TOINT: f64 = 6_755_399_441_055_744.0; // 1.5 · 2⁵²: adding it rounds to an integer
     let t = 4.0 * u;
     let tn = t + TOINT;
     let f = t - (tn - TOINT);

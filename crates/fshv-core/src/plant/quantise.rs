@@ -8,8 +8,12 @@
 //! quotients, NaN) the caller divides, out of line, so that the test stays a predicted
 //! branch off that chain.
 
+use crate::real::TOINT;
+
 /// 2⁵²: from here on every float is whole.
 const BIG: f64 = 4_503_599_627_370_496.0;
+/// 2⁻⁵⁰ = 8u: [`quotient_rounded`]'s margin, relative to the quotient.
+const MARGIN: f64 = f64::from_bits(0x3cd0_0000_0000_0000);
 
 /// fl(1/q) where it is a normal float (its relative error is then at most u = 2⁻⁵³),
 /// else NaN (then [`quotient_rounded`] is never sure).
@@ -32,14 +36,15 @@ pub(super) fn reciprocal(q: f64) -> f64 {
 /// used. The sign is v's, as the quotient's is (q > 0), ±0 included.
 #[inline(always)]
 pub(super) fn quotient_rounded(v: f64, inv_q: f64) -> (f64, bool) {
-    const TOINT: f64 = 6_755_399_441_055_744.0; // 1.5 · 2^52: adding it rounds to an integer
     const SIGN: u64 = 1 << 63;
     let y = v * inv_q;
-    let r = (y + TOINT) - TOINT; // to nearest, exact for |y| < 2^51; −0.4 gives +0
-    let margin = 0.5 - (y - r).abs(); // y − r is exact where it matters (|y − r| ≤ 1/2)
-    let sure = margin > y.abs() * f64::from_bits(0x3cd0_0000_0000_0000); // 2^-50
-                                                                         // y's sign back on a zero (r has it otherwise): one operation on the substep's
-                                                                         // chain, where copysign is two
+    // to nearest, exact for |y| < 2^51; −0.4 gives +0
+    let r = (y + TOINT) - TOINT;
+    // y − r is exact where it matters (|y − r| ≤ 1/2)
+    let margin = 0.5 - (y - r).abs();
+    let sure = margin > y.abs() * MARGIN;
+    // y's sign back on a zero (r has it otherwise): one operation on the substep's
+    // chain, where copysign is two
     (f64::from_bits(r.to_bits() | (y.to_bits() & SIGN)), sure)
 }
 
@@ -174,10 +179,7 @@ mod tests {
         let mut draws = Vec::new();
         for _ in 0..200_000 {
             // xorshift bits as floats of every magnitude, and halves near integers
-            x ^= x << 13;
-            x ^= x >> 7;
-            x ^= x << 17;
-            let f = f64::from_bits(x);
+            let f = f64::from_bits(xorshift(&mut x));
             draws.push(f);
             draws.push((x % 20_001) as f64 / 2.0 - 5_000.0);
         }

@@ -236,12 +236,13 @@ impl Chain {
         let ch = |i: usize| first + i;
         let mask = |on: bool| if on { u64::MAX } else { 0 };
         let len = core::array::from_fn(|i| spec.delay[ch(i)].unwrap_or(0) + 1);
+        let quantum: [f64; 4] = core::array::from_fn(|i| spec.quantum[ch(i)].unwrap_or(1.0));
         Self {
             bias: core::array::from_fn(|i| spec.bias[ch(i)].filter(|b| *b != 0.0).unwrap_or(-0.0)),
             sigma: core::array::from_fn(|i| spec.noise[ch(i)].unwrap_or(0.0)),
             noisy: core::array::from_fn(|i| mask(spec.noise[ch(i)].is_some_and(|s| s != 0.0))),
-            quantum: core::array::from_fn(|i| spec.quantum[ch(i)].unwrap_or(1.0)),
-            inv_quantum: core::array::from_fn(|i| reciprocal(spec.quantum[ch(i)].unwrap_or(1.0))),
+            quantum,
+            inv_quantum: core::array::from_fn(|i| reciprocal(quantum[i])),
             quantised: core::array::from_fn(|i| mask(spec.quantum[ch(i)].is_some())),
             len,
             delayed: len.iter().any(|l| *l > 1),
@@ -279,12 +280,12 @@ impl Chain {
                 // (never, in practice) a call divides, and being a call it keeps LLVM
                 // from folding the two paths into selects (which would wait for both)
                 let (mut r, mut sure) = ([0.0; 2], [false; 2]);
-                for k in 0..2 {
-                    (r[k], sure[k]) = quotient_rounded(v[2 * p + k], self.inv_quantum[2 * p + k]);
+                for (k, i) in pair.clone().enumerate() {
+                    (r[k], sure[k]) = quotient_rounded(v[i], self.inv_quantum[i]);
                 }
                 if !(sure[0] & sure[1]) {
-                    for k in 0..2 {
-                        r[k] = quotient_rounded_exact(v[2 * p + k], self.quantum[2 * p + k]);
+                    for (k, i) in pair.clone().enumerate() {
+                        r[k] = quotient_rounded_exact(v[i], self.quantum[i]);
                     }
                 }
                 for (k, i) in pair.enumerate() {

@@ -4,6 +4,7 @@
 //! sin x = (−1)^n sin r, cos x = (−1)^n cos r, the sign set by a bit operation; then
 //! near-minimax polynomials on [−π/2, π/2] (one polynomial per call, no quadrant
 //! selection). Within 4e-16 of `std` for |x| ≤ [`TRIG_LIMIT`].
+use crate::real::TOINT;
 
 /// Largest |argument| of the polynomial sine/cosine; beyond it (or for NaN) a block
 /// falls back to `std` (≈ 19 h of a straight run at 23 m/s for k ≈ 1.2 rad/m).
@@ -13,7 +14,6 @@ const INV_PI: f64 = f64::from_bits(0x3FD4_5F30_6DC9_C883); // 1/π
 const P1: f64 = f64::from_bits(0x4009_21FB_5440_0000); // first 33 bits of π
 const P2: f64 = f64::from_bits(0x3DE0_B461_1A60_0000); // next 33 bits
 const P3: f64 = f64::from_bits(0x3BB3_198A_2E03_7073); // π − P1 − P2
-const TOINT: f64 = 6_755_399_441_055_744.0; // 1.5 · 2^52: adding it rounds to an integer
 /// sin r = r + r·z·S(z), z = r²: a Chebyshev fit of (sin r / r − 1)/z on
 /// [0, (π/2)²] in 40-digit arithmetic (tools: mpmath.chebyfit), degree 17 in r; its
 /// own error is 1e-18, below the rounding of the evaluation (≤ 1 ulp).

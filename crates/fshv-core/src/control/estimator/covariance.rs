@@ -50,38 +50,39 @@ impl Zeros {
 #[derive(Clone, Copy)]
 pub(super) struct Slots<T> {
     slot: [Cols<T, 6>; 2],
-    cur: usize,
+    /// The current slot is the second one.
+    second: bool,
 }
 
 impl<T: Real> Slots<T> {
     pub(super) fn new(p: &Cols<T, 6>) -> Self {
         Self {
             slot: [*p; 2],
-            cur: 0,
+            second: false,
         }
     }
 
     /// The current P.
     #[inline(always)]
     pub(super) fn get(&self) -> &Cols<T, 6> {
-        &self.slot[self.cur & 1]
+        &self.slot[usize::from(self.second)]
     }
 
     /// The current P, and the spare slot to write the next one into.
     #[inline(always)]
     pub(super) fn split(&mut self) -> (&Cols<T, 6>, &mut Cols<T, 6>) {
         let [a, b] = &mut self.slot;
-        if self.cur & 1 == 0 {
-            (a, b)
-        } else {
+        if self.second {
             (b, a)
+        } else {
+            (a, b)
         }
     }
 
     /// The spare slot (written by [`split`](Self::split)'s caller) becomes the current P.
     #[inline(always)]
     pub(super) fn commit(&mut self) {
-        self.cur ^= 1;
+        self.second = !self.second;
     }
 
     /// The current P as a matrix.
@@ -91,7 +92,7 @@ impl<T: Real> Slots<T> {
 
     /// P := `p`.
     pub(super) fn set(&mut self, p: &Cols<T, 6>) {
-        self.slot[self.cur & 1] = *p;
+        self.slot[usize::from(self.second)] = *p;
     }
 }
 

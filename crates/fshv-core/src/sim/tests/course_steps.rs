@@ -3,8 +3,9 @@
 //! for bit, the metrics compare with the command in force, and bad steps are refused.
 use super::*;
 use crate::control::CourseSteps;
+use crate::metrics::{METRIC_NAMES, SETTLING_BAND_DEG, STEADY_WINDOW, TURN_BAND_DEG};
 
-/// Every column of `log` as bits, rows from `from` on (so that equal means bit for bit,
+/// Every column of `log` as bits, the rows in `rows` (so that equal means bit for bit,
 /// −0 against 0 and NaN included).
 fn bits(log: &Log, rows: core::ops::Range<usize>) -> Vec<(&'static str, Vec<u64>)> {
     let mut l = log.clone();
@@ -61,7 +62,7 @@ fn steps_that_command_nothing_new_leave_the_run_bit_for_bit() {
     let n = one.t.len();
     assert_eq!(bits(&same, 0..n), bits(&one, 0..n));
     let (a, b) = (same.metrics.to_array(), one.metrics.to_array());
-    for (i, name) in crate::metrics::METRIC_NAMES.iter().enumerate() {
+    for (i, name) in METRIC_NAMES.iter().enumerate() {
         if *name != "settling_time_s" {
             assert_eq!(a[i].to_bits(), b[i].to_bits(), "{name}");
         }
@@ -92,22 +93,22 @@ fn the_metrics_compare_with_the_command_in_force() {
     };
     close(m.final_heading_error_deg, *err.last().unwrap(), "final");
     let steady: Vec<f64> = (0..log.t.len())
-        .filter(|&k| log.t[k] >= 0.75 * 110.0 - 1e-9)
+        .filter(|&k| log.t[k] >= STEADY_WINDOW * 110.0 - 1e-9)
         .map(|k| err[k])
         .collect();
     let rms = (steady.iter().map(|e| e * e).sum::<f64>() / steady.len() as f64).sqrt();
     close(m.steady_rms_heading_error_deg, rms, "steady");
     // settled after the last step, on its course (the first sample from which it stays
-    // within 1°)
+    // within the band)
     let last_out = (0..log.t.len())
         .rev()
-        .find(|&k| err[k].abs() > 1.0)
+        .find(|&k| err[k].abs() > SETTLING_BAND_DEG)
         .unwrap();
     assert!(log.t[last_out] > 60.0);
     assert_eq!(m.settling_time_s, log.t[last_out + 1]);
     assert!(m.final_heading_error_deg.abs() < 0.1);
     // the turns: the reference is still turning towards the command in force
-    let turning = |k: usize| (deg(log.yaw_ref[k]) - command(log.t[k])).abs() > 1.0;
+    let turning = |k: usize| (deg(log.yaw_ref[k]) - command(log.t[k])).abs() > TURN_BAND_DEG;
     let turn = (0..log.t.len())
         .filter(|&k| turning(k))
         .fold(0.0f64, |a, k| a.max(deg(log.roll[k]).abs()));
@@ -115,12 +116,14 @@ fn the_metrics_compare_with_the_command_in_force() {
     // each step turned the vessel: its heading passed near every command
     let near = |c: f64| log.yaw.iter().any(|&y| (deg(y) - c).abs() < 1.0);
     assert!(near(30.0) && near(-20.0) && near(10.0));
-    let [r, a] = m.rms_delta_rate_deg_s;
-    close(
-        m.to_array()[crate::metrics::N_METRICS - 1],
-        ((r * r + a * a) / 2.0).sqrt(),
-        "rms_delta_rate_deg_s",
-    );
+    // both surfaces' flap activity, from the log's slow samples
+    let both = log.delta_rate.iter().flatten().map(|&d| deg(d).powi(2));
+    let rms_both = (both.sum::<f64>() / (2 * log.t.len()) as f64).sqrt();
+    let column = METRIC_NAMES
+        .iter()
+        .position(|n| *n == "rms_delta_rate_deg_s")
+        .unwrap();
+    close(m.to_array()[column], rms_both, "rms_delta_rate_deg_s");
 }
 
 #[test]
