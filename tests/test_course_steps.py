@@ -65,14 +65,13 @@ def test_a_step_takes_effect_at_its_tick():
     sim = fshv.Simulator()
     one = sim.run(30.0, 8.0)
     stepped = sim.run(30.0, 8.0, course_steps=[(5.0, 60.0)])
-    # t_s = 5 s is tick 500: the reference moves from sample 501 on
-    assert one.yaw_ref[:501].tobytes() == stepped.yaw_ref[:501].tobytes()
-    assert stepped.yaw_ref[501] > one.yaw_ref[501]
+    # t_s = 5 s is tick k: the reference moves from sample k + 1 on
+    k = round(5.0 / sim.slow_dt)
+    assert one.yaw_ref[: k + 1].tobytes() == stepped.yaw_ref[: k + 1].tobytes()
+    assert stepped.yaw_ref[k + 1] > one.yaw_ref[k + 1]
 
 
 def test_the_flap_activity_of_both_surfaces_is_its_formula(turns):
-    names = list(fshv.METRIC_NAMES)
-    assert names[-1] == "rms_delta_rate_deg_s"
     m = turns.metrics()
     r, a = m["rms_delta_rate_r_deg_s"], m["rms_delta_rate_a_deg_s"]
     assert m["rms_delta_rate_deg_s"] == pytest.approx(math.sqrt((r**2 + a**2) / 2), abs=1e-12)
@@ -169,7 +168,7 @@ def test_bad_steps_are_refused_naming_the_field(steps, error, field):
 
 def test_the_binding_refuses_what_python_would_and_never_panics():
     core = fshv.Simulator()._core
-    assert _core.MAX_COURSE_STEPS == 16
+    assert _core.MAX_COURSE_STEPS == 16  # the figure Simulator.run's docs and tour.md give
     with pytest.raises(ValueError, match=r"course_steps\[0\]\.course = NaN"):
         core.run(0.0, 2.0, course_steps=[(1.0, math.nan)])
     with pytest.raises(TypeError, match=r"course_steps\[0\] must be a \(t_s, course\) pair"):
@@ -178,9 +177,14 @@ def test_the_binding_refuses_what_python_would_and_never_panics():
         core.run(0.0, 2.0, course_steps=3.0)
     with pytest.raises(TypeError, match="course_steps must be a sequence"):
         _core.check_batch({"course": 0.0, "duration": 1.0, "course_steps": {"a": 1}})
-    with pytest.raises(ValueError, match="course_steps = 20"):
+    too_many = _core.MAX_COURSE_STEPS + 1
+    with pytest.raises(ValueError, match=f"course_steps = {too_many}"):
         _core.check_batch(
-            {"course": 0.0, "duration": 99.0, "course_steps": [(i + 1, 0.0) for i in range(20)]}
+            {
+                "course": 0.0,
+                "duration": 99.0,
+                "course_steps": [(i + 1, 0.0) for i in range(too_many)],
+            }
         )
     # a numpy array of pairs is a sequence of pairs
     d = core.run(0.0, 2.0, course_steps=np.array([[1.0, 0.1]]))

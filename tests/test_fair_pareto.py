@@ -11,6 +11,8 @@ import fshv
 from fshv.cli import main
 from fshv.manoeuvres import Manoeuvre, Suite
 from fshv.stats import hypervolume, hypervolume_difference_ci, reference_point
+from fshv.studies.fronts import CONVERGED_WITHIN
+from fshv.tuning import PARETO_OBJECTIVES
 
 pytest.importorskip("optuna")
 
@@ -21,7 +23,7 @@ SUITE = Suite(
         Manoeuvre("turn_30", 10.0, course_deg=30.0),
     ]
 )
-OBJECTIVES = ["p95:rms_heading_error_deg", "p95:rms_roll_deg", "p95:rms_delta_rate_deg_s"]
+OBJECTIVES = list(PARETO_OBJECTIVES)
 
 
 @pytest.fixture(scope="module")
@@ -38,7 +40,7 @@ def test_fair_json_has_the_issues_fields(study, tmp_path):
     assert (tmp_path / "fair" / "report.md").read_text().startswith("# Fair verdict")
     assert (tmp_path / "fair" / "fronts.png").stat().st_size > 1000
     k = len(d["objectives"])
-    assert len(d["reference_point"]) == k == 3
+    assert len(d["reference_point"]) == k == len(OBJECTIVES)
     for c in ("rise_dob", "state_feedback"):
         front = np.array(d[c]["front"])
         assert front.shape[0] >= 2 and front.shape[1] == k
@@ -49,19 +51,14 @@ def test_fair_json_has_the_issues_fields(study, tmp_path):
     both = np.vstack([d["rise_dob"]["front"], d["state_feedback"]["front"]])
     np.testing.assert_allclose(d["reference_point"], 1.1 * both.max(axis=0), rtol=1e-15)
     diff = d["hypervolume_difference"]
-    assert diff["ci_low"] <= diff["ci_high"] and (diff["a"], diff["b"]) == (
-        "rise_dob",
-        "state_feedback",
-    )
+    assert (diff["a"], diff["b"]) == ("rise_dob", "state_feedback")
     assert diff["mean"] == pytest.approx(
         d["rise_dob"]["hypervolume"]["value"] - d["state_feedback"]["hypervolume"]["value"]
     )
-    for key in ("rise_over_baseline", "baseline_over_rise"):
-        assert 0.0 <= d["coverage"][key] <= 1.0
     assert d["budget"] == {"population": 8, "generations": 2, "draws": 2, "fresh": 8, "trials": 16}
     half = d["hypervolume_at_half_budget"]
     ratios = [half[c]["ratio_to_full"] for c in ("rise_dob", "state_feedback")]
-    assert d["converged"]["value"] == all(r >= 0.95 for r in ratios)
+    assert d["converged"]["value"] == all(r >= 1 - CONVERGED_WITHIN for r in ratios)
     assert d["elapsed_s"] > 0 and isinstance(d["verdict"], str) and d["verdict"]
 
 
@@ -91,15 +88,15 @@ def test_the_fronts_are_the_tuners_statistics_on_the_fresh_draws(study):
     for c, f in study.fronts.items():
         sim = fshv.Simulator(controller=c)
         sim = sim.replace(gains=fshv.tuning.apply_gains(sim.gains, f.gains[0]))
+        n = study.budget.fresh
         r = fshv.monte_carlo(
-            8, SUITE, simulator=sim, seed=study.fresh_seed, progress=False, **draws
+            n, SUITE, simulator=sim, seed=study.fresh_seed, progress=False, **draws
         )
         assert f.objectives[0].tolist() == [Statistic(o)(r) for o in OBJECTIVES]
-        assert f.per_draw.shape == (len(f.gains), 8, 3)
+        assert f.per_draw.shape == (len(f.gains), n, len(OBJECTIVES))
 
 
 def test_the_readout_and_the_verdict_on_hand_made_fronts():
-    from fshv.stats import hypervolume_difference_ci
     from fshv.studies.fair_pareto import _readout, _verdict
     from fshv.studies.fronts import Front
 

@@ -80,13 +80,29 @@ def test_per_item_metrics_are_single_runs(result):
     for m in SMALL:  # each item's batch is of its own manoeuvre
         r = result.items[m.name]
         assert (r.course_deg, r.duration) == (m.course_deg, m.duration_s)
-        assert tuple(map(tuple, r.course_steps_deg)) == m.course_steps
+        assert r.course_steps_deg == m.course_steps
     for name in SMALL.names:
         for i in (0, 5):
             single = result.replay(i, item=name).metrics()
             row = result.row(i, item=name)
             for k, v in single.items():
                 assert row[k] == v or (np.isnan(row[k]) and np.isnan(v)), (name, i, k)
+
+
+def test_an_items_course_steps_reach_its_batch_and_replay():
+    # SMALL has no item with steps: one that has, run alone
+    m = Manoeuvre("zigzag", 10.0, course_deg=10.0, course_steps=((4.0, -10.0), (7.0, 5.0)))
+    r = fshv.monte_carlo(2, Suite([m]), sea=SEA, uncertainty=fshv.Uncertainty(), progress=False)
+    item = r.items["zigzag"]
+    assert item.course_steps_deg == m.course_steps == ((4.0, -10.0), (7.0, 5.0))
+    single = r.replay(1, item="zigzag").metrics()
+    assert single == pytest.approx(r.row(1, item="zigzag"), nan_ok=True)
+    unstepped = fshv.monte_carlo(
+        2, 10.0, 10.0, sea=SEA, uncertainty=fshv.Uncertainty(), progress=False
+    )
+    assert not np.array_equal(
+        item.metrics["rms_heading_error_deg"], unstepped.metrics["rms_heading_error_deg"]
+    )
 
 
 def test_the_suite_metrics_combine_the_items(result):
@@ -100,8 +116,9 @@ def test_the_suite_metrics_combine_the_items(result):
     for m in ("max_roll_deg", "max_heading_error_deg", "stop_fraction_r", "rate_limit_fraction_a"):
         expect = np.max([items[n].metrics[m] for n in SMALL.names], axis=0)
         np.testing.assert_array_equal(result.metrics[m], expect)
-        assert np.all(result.metrics[m] >= items["turn_30"].metrics[m])
-    np.testing.assert_array_equal(result.metrics["duration_s"], np.full(6, SMALL.simulated_s))
+    np.testing.assert_array_equal(
+        result.metrics["duration_s"], np.full(len(result), SMALL.simulated_s)
+    )
     # settling: the turning items only (course keeping has nothing to settle to)
     np.testing.assert_array_equal(
         result.metrics["settling_time_s"], items["turn_30"].metrics["settling_time_s"]

@@ -18,7 +18,7 @@ What a Monte Carlo draw fixes and what an item fixes:
 from __future__ import annotations
 
 from dataclasses import dataclass, field, replace
-from typing import Any, Dict, Iterator, Optional, Sequence, Tuple
+from typing import Any, Dict, Iterator, Optional, Tuple
 
 from .._util.checks import course_steps_deg, finite
 
@@ -90,7 +90,8 @@ class Manoeuvre:
                 finite(f"{where}: wave_heading_deg", self.wave_heading_deg),
             )
         steps = course_steps_deg(self.course_steps, f"{where}: course_steps")
-        # what the run would refuse, refused here with the item's name
+        # the step times the run would refuse, refused here with the item's name (their
+        # count is the run's to check)
         last = 0.0
         for k, (t, _) in enumerate(steps):
             if not last < t < duration:
@@ -230,8 +231,7 @@ class Suite:
             for key in ("name", "duration_s"):
                 if key not in item:
                     raise ValueError(f"manoeuvre {k} has no {key!r}: {item!r}")
-            steps: Sequence[Any] = item.get("course_steps", ())
-            items.append(Manoeuvre(**{**item, "course_steps": tuple(tuple(s) for s in steps)}))
+            items.append(Manoeuvre(**item))  # its checks normalise the steps
         return cls(tuple(items))
 
 

@@ -395,6 +395,12 @@ class HypervolumeDifference:
     level: float
     n_draws: int
 
+    @property
+    def relative_to_b(self) -> float:
+        """``estimate / hypervolume_b``: the difference as a fraction of B's hypervolume
+        (NaN when B's is 0)."""
+        return self.estimate / self.hypervolume_b if self.hypervolume_b > 0 else float("nan")
+
     def to_dict(self) -> Dict[str, Any]:
         """The fields by name.
 

@@ -11,7 +11,8 @@ same fresh draws, and the fronts compared by their hypervolumes, coverage and kn
 2. Its front is the feasible trials no other feasible trial dominates. Every member, and
    every member of the front after half the trials, is run again on ``fresh`` draws the
    tuning never saw (seed ``fresh_seed``), the same draws for every member of both
-   controllers; a member that diverges there leaves the front (counted).
+   controllers; a member leaves the front (counted, by reason) when it diverges there,
+   breaks a constraint there, or is dominated there.
 3. On the fresh values: the reference point is 1.1 × the worst value of each objective
    over both fronts; each front's hypervolume against it (exact,
    :func:`fshv.stats.hypervolume`), the bootstrap 95 % CI of the difference
@@ -31,7 +32,7 @@ from typing import Any, Dict, List, Mapping, Optional, Sequence, Tuple, Union
 
 import numpy as np
 
-from ..batch.montecarlo import SeaDistribution, Uncertainty, monte_carlo
+from ..batch.montecarlo import SeaDistribution, Uncertainty
 from ..manoeuvres import STANDARD, Suite
 from ..simulator import Simulator
 from ..stats.pareto import (
@@ -48,6 +49,7 @@ from ..tuning import (
     PARETO_OBJECTIVES,
     Statistic,
     apply_gains,
+    evaluate_gains,
     search_space,
     tune,
 )
@@ -81,19 +83,24 @@ def _on_fresh_draws(rows: List[Dict[str, Any]], of: Dict[str, Any], draws: Dict[
     for row, g in zip(rows, _members(rows, space)):
         key = tuple(g[n] for n in space)
         if key not in cache:
-            r = monte_carlo(
-                of["fresh"],
-                of["suite"],
-                simulator=sim.replace(gains=apply_gains(sim.gains, g)),
-                progress=False,
+            # the tuner's own evaluation (constraints, separation bounds included)
+            ev = evaluate_gains(
+                sim.replace(gains=apply_gains(sim.gains, g)),
+                stats,
+                of["constraints"],
+                n_runs=of["fresh"],
+                course_deg=of["suite"],
                 **draws,
             )
-            v = np.stack([np.asarray(r.metrics[s.metric], float) for s in stats], axis=1)
-            if r.n_diverged or not np.all(np.isfinite(v)):
+            v = (
+                np.stack([np.asarray(ev.result.metrics[s.metric], float) for s in stats], axis=1)
+                if ev.result is not None
+                else None
+            )
+            if ev.n_diverged or (v is not None and not np.all(np.isfinite(v))):
                 why = "diverged"
             else:
-                broken = [c for c, bound in of["constraints"].items() if Statistic(c)(r) > bound]
-                why = "constraint" if broken else ""
+                why = "" if ev.feasible else "constraint"
             cache[key] = (v, why)
         v, why = cache[key]
         if why:
@@ -339,15 +346,14 @@ def _readout(fronts: Dict[str, Front], names: Sequence[str]) -> Dict[str, Dict[s
 
 
 def _compare(a: float, b: float) -> str:
-    return "lower" if a < b else "higher" if a > b else "equal"
+    return "lower than" if a < b else "higher than" if a > b else "equal to"
 
 
 def _verdict(fronts, diff, cov, readout, converged, names) -> str:
     """The study's answer in words, from its numbers: which front covers more of the
     objective space (with the CI), how much of each the other dominates, and at each
     knee's activity what the other controller reaches in each objective."""
-    base = diff.hypervolume_b
-    rel = f" ({100 * diff.estimate / base:+.1f} % of the baseline's)" if base > 0 else ""
+    rel = f" ({100 * diff.relative_to_b:+.1f} % of the baseline's)"
     ci = f"95 % CI [{diff.ci_low:.3g}, {diff.ci_high:.3g}] over the fresh draws"
     if diff.ci_low > 0:
         hv = f"the rise_dob front covers more of the objective space: hypervolume difference {diff.estimate:.3g}{rel}, {ci}"
@@ -383,7 +389,7 @@ def _verdict(fronts, diff, cov, readout, converged, names) -> str:
         for i, n in enumerate(names[:-1]):
             v = r["best"][n]["objectives"]
             said.append(
-                f"its best {n} is {v[i]:.3g}, {_compare(v[i], r['knee_objectives'][i])} than "
+                f"its best {n} is {v[i]:.3g}, {_compare(v[i], r['knee_objectives'][i])} "
                 f"the knee's {r['knee_objectives'][i]:.3g}"
             )
         parts.append(

@@ -158,7 +158,7 @@ class FairPareto:
                     "bootstrap_mean": d.mean,
                     "ci_low": d.ci_low,
                     "ci_high": d.ci_high,
-                    "relative_to_b": d.estimate / d.hypervolume_b,
+                    "relative_to_b": d.relative_to_b,
                     "level": d.level,
                     "n_boot": d.n_boot,
                     "n_draws": d.n_draws,
@@ -286,7 +286,7 @@ class FairPareto:
         L += [
             "",
             f"Reference point ({', '.join(self.objectives)}): ({ref}). Hypervolume difference "
-            f"rise_dob − state_feedback: {d.estimate:.4g} ({100 * d.estimate / d.hypervolume_b:+.1f} % "
+            f"rise_dob − state_feedback: {d.estimate:.4g} ({100 * d.relative_to_b:+.1f} % "
             f"of the baseline's), bootstrap {100 * d.level:.0f} % CI "
             f"[{d.ci_low:.4g}, {d.ci_high:.4g}] over the fresh draws ({d.n_boot} resamples).",
             "",
