@@ -11,7 +11,7 @@ import pytest
 import fshv
 import fshv.batch.montecarlo as mc
 import fshv.hil.server as hil_server
-from fshv._util.checks import plain_values
+from fshv._util.checks import draw_spec
 from fshv.cli import app, main
 from fshv.scenario import Scenario
 from fshv.stats.operability import wave_direction_deg
@@ -54,11 +54,7 @@ def batches(monkeypatch):
 def _draws(sc: Scenario, **sea_changes):
     """``sc.draws()`` as a batch spec holds them."""
     sea = sc.sea.replace(**sea_changes) if sea_changes else sc.sea
-    return {
-        "sea": sea.to_dict(),
-        "uncertainty": sc.uncertainty.to_dict(),
-        "servo_disturbance": plain_values(sc.servo_disturbance),
-    }
+    return draw_spec(sea, sc.uncertainty, sc.servo_disturbance)
 
 
 #: Each batch command at its smallest, and the controllers its batches run, in order.

@@ -259,7 +259,7 @@ def test_realistic_is_the_realistic_plant_of_the_study():
     for k, v in wind.components().items():
         np.testing.assert_array_equal(sea.components()[k][:n], v)
     assert len(sea) == n + sc.sea.swell.n_components
-    assert sea.hs == pytest.approx(math.hypot(1.5, 0.75))
+    assert sea.hs == pytest.approx(math.hypot(wind.hs, np.mean(sc.sea.swell.hs)))
 
 
 def test_an_unknown_builtin_names_the_known_ones():

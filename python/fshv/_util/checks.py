@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import math
 import numbers
-from typing import Any, Iterable, Mapping, Sequence, Tuple
+from typing import Any, Dict, Iterable, Mapping, Sequence, Tuple
 
 import numpy as np
 
@@ -46,6 +46,16 @@ def plain_values(x: Any) -> Any:
     return x
 
 
+def draw_spec(sea: Any, uncertainty: Any, servo_disturbance: Any) -> Dict[str, Any]:
+    """A batch spec's draw fields: the sea and plant-uncertainty distributions as their
+    dicts (None: the batch's default) and the servo disturbance as plain values."""
+    return {
+        "sea": None if sea is None else sea.to_dict(),
+        "uncertainty": None if uncertainty is None else uncertainty.to_dict(),
+        "servo_disturbance": plain_values(servo_disturbance),
+    }
+
+
 def finite(name: str, value: Any, unit: str = "") -> float:
     """``value`` as a finite float, or an error naming ``name`` and the value (a
     TypeError when not a real number, a ValueError when not finite)."""
@@ -55,16 +65,10 @@ def finite(name: str, value: Any, unit: str = "") -> float:
     return v
 
 
-def finite_deg(value: Any, name: str) -> float:
-    """An angle in degrees as a float, or an error naming ``name`` and the value in
-    degrees (a TypeError when not a real number, a ValueError when not finite)."""
-    return finite(name, value, "deg")
-
-
 def course_rad(value: Any, name: str = "course_deg") -> float:
     """A course command in degrees, checked as the user gave it, in radians (the
     binding's unit): an error names ``course_deg`` and the value in degrees."""
-    return math.radians(finite_deg(value, name))
+    return math.radians(finite(name, value, "deg"))
 
 
 def course_steps_deg(value: Any, name: str = "course_steps") -> Tuple[Tuple[float, float], ...]:
@@ -89,7 +93,7 @@ def course_steps_deg(value: Any, name: str = "course_steps") -> Tuple[Tuple[floa
         if len(pair) != 2:
             raise TypeError(f"{name}[{i}] must be a (t_s, course_deg) pair, got {step!r}")
         t_s = real(f"{name}[{i}].t_s", pair[0])
-        steps.append((t_s, finite_deg(pair[1], f"{name}[{i}].course_deg")))
+        steps.append((t_s, finite(f"{name}[{i}].course_deg", pair[1], "deg")))
     return tuple(steps)
 
 

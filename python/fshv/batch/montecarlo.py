@@ -22,7 +22,7 @@ from .._util.checks import (
     course_rad,
     course_steps_deg,
     course_steps_rad,
-    plain_values,
+    draw_spec,
     positive_int,
 )
 from .._util.interrupt import latched
@@ -225,12 +225,10 @@ def monte_carlo(
     steps = course_steps_deg(course_steps)
     spec = {
         "config": simulator.config(),
-        "sea": None if sea is None else sea.to_dict(),
-        "uncertainty": None if uncertainty is None else uncertainty.to_dict(),
         "course": course_rad(course_deg),  # the binding sees rad
         "duration": duration,
         # plain values (pairs as tuples, NumPy ones too): specs are compared and stored
-        "servo_disturbance": plain_values(servo_disturbance),
+        **draw_spec(sea, uncertainty, servo_disturbance),
         "seed": seed,
         "decimate": dec,
     }

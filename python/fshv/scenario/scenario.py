@@ -10,7 +10,7 @@ from dataclasses import dataclass
 from typing import Any, Dict, List, Optional, Tuple, Union
 
 from .. import _core
-from .._util.checks import is_real, plain_values
+from .._util.checks import draw_spec, is_real, plain_values
 from ..model.distributions import SeaDistribution, SwellDistribution, Uncertainty
 from ..model.params import DEFAULTS, Estimator, FlapLimits, Gains, Servo, Vessel, WaveGeometry
 from ..model.sea import Sea
@@ -184,16 +184,9 @@ class Scenario:
                 "duration": 1.0,
                 "seed": 0,
                 "decimate": 0,
-                **{k: plain_values(v) for k, v in self._draw_specs().items()},
+                **plain_values(draw_spec(self.sea, self.uncertainty, self.servo_disturbance)),
             }
         )
-
-    def _draw_specs(self) -> Dict[str, Any]:
-        return {
-            "sea": None if self.sea is None else self.sea.to_dict(),
-            "uncertainty": None if self.uncertainty is None else self.uncertainty.to_dict(),
-            "servo_disturbance": self.servo_disturbance,
-        }
 
     # --- what it builds -----------------------------------------------------------
 
