@@ -209,3 +209,22 @@ def test_bad_budgets_are_refused_by_name():
         Budget(generations=1)
     with pytest.raises(ValueError, match="two or more objectives"):
         fair_pareto(budget="quick", suite=SUITE, objectives=["p95:rms_roll_deg"])
+
+
+def test_a_fronts_table_is_sorted_by_its_objectives_and_keeps_member_indices():
+    from fshv.studies.fronts import Front
+
+    objs = np.array([[3.0, 1.0], [1.0, 3.0], [2.0, 2.0]])
+    f = Front(
+        "rise_dob",
+        [{"k": 30.0}, {"k": 10.0}, {"k": 20.0}],
+        objs,
+        np.zeros((3, 1, 2)),
+        objs,
+        {},
+        knee=2,
+    )
+    rows = f.table(["a", "b"]).splitlines()[2:]
+    assert [r.split("|")[1].strip() for r in rows] == ["1", "knee", "0"]
+    assert [float(r.split("|")[2]) for r in rows] == [1.0, 2.0, 3.0]
+    assert [float(r.split("|")[4]) for r in rows] == [10.0, 20.0, 30.0]

@@ -46,13 +46,13 @@ pub(crate) fn course_steps_of(obj: Option<&Bound<'_, PyAny>>) -> PyResult<Course
     for (i, item) in obj.try_iter().map_err(|_| not_pairs())?.enumerate() {
         let item = item?;
         // a str iterates too, but is no pair
-        let pair = match item.is_instance_of::<PyString>() {
-            true => None,
-            false => item
-                .try_iter()
+        let pair = if item.is_instance_of::<PyString>() {
+            None
+        } else {
+            item.try_iter()
                 .ok()
                 .map(|it| it.collect::<PyResult<Vec<_>>>())
-                .transpose()?,
+                .transpose()?
         };
         let Some([t, course]) = pair.as_deref() else {
             return Err(PyTypeError::new_err(format!(

@@ -89,7 +89,7 @@ class MonteCarloResult:
         self.run_index = np.arange(n, dtype=np.uint64) if run_index is None else run_index
         self.missing = missing
         if course_steps_deg:
-            self.course_steps_deg = tuple((float(t), float(c)) for t, c in course_steps_deg)
+            self.course_steps_deg = tuple(course_steps_deg)
 
     @classmethod
     def _from_parts(
@@ -105,10 +105,12 @@ class MonteCarloResult:
         )
         if n_runs is not None and not np.array_equal(index, np.arange(n_runs)):
             raise RuntimeError("the chunks do not cover the runs in order")  # pragma: no cover
+        # the steps as float pairs once, for the result and its trajectories alike
+        course_steps_deg = tuple((float(t), float(c)) for t, c in course_steps_deg)
         trajs = None
         if spec["decimate"] > 0:
             trajs = [
-                Trajectory(d, course_deg, simulator.controller, tuple(course_steps_deg))
+                Trajectory(d, course_deg, simulator.controller, course_steps_deg)
                 for p in parts
                 for d in p["trajectories"]
             ]
@@ -162,9 +164,15 @@ class MonteCarloResult:
                 f"store manifest {st.root / _store.MANIFEST} holds a batch this fshv cannot rebuild: {e}"
             ) from None
         n = st.manifest["n_runs"]
-        steps = tuple(tuple(s) for s in d.get("course_steps_deg", ()))
         res = cls._from_parts(
-            st.read(), spec, sim, d["course_deg"], spec["duration"], sea, None, steps
+            st.read(),
+            spec,
+            sim,
+            d["course_deg"],
+            spec["duration"],
+            sea,
+            None,
+            d.get("course_steps_deg", ()),
         )
         res.missing = n - st.stored(n)
         return res

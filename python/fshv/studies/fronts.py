@@ -78,12 +78,15 @@ class Front:
     hypervolume: float = math.nan
 
     def table(self, names: Sequence[str]) -> str:
-        """The members as a markdown table, the knee marked."""
+        """The members as a markdown table, the knee marked, sorted by the first objective
+        (then the next; each row keeps its member's index)."""
         keys = sorted({k for g in self.gains for k in g})
         head = "| | " + " | ".join(f"`{n}`" for n in names) + " | " + " | ".join(keys) + " |"
         rule = "|---" * (1 + len(names) + len(keys)) + "|"
         rows = [head, rule]
-        for j, (g, v) in enumerate(zip(self.gains, self.objectives)):
+        order = np.lexsort(np.asarray(self.objectives).T[::-1]) if len(self.gains) else []
+        for j in order:
+            g, v = self.gains[j], self.objectives[j]
             mark = "knee" if j == self.knee else str(j)
             rows.append(
                 f"| {mark} | "
