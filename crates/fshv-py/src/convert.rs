@@ -49,8 +49,11 @@ pub(crate) fn short_repr(obj: &Bound<'_, PyAny>) -> String {
 
 /// A per-surface pair: a sequence of two numbers, or one number for both.
 pub(crate) fn pair_of(obj: &Bound<'_, PyAny>, field: &str) -> PyResult<[f64; 2]> {
-    if let Ok(x) = float_of(obj, field) {
-        return Ok([x, x]);
+    match float_of(obj, field) {
+        Ok(x) => return Ok([x, x]),
+        // an int is a number, too large or not: its refusal is float_of's, not "a pair"
+        Err(e) if obj.is_instance_of::<pyo3::types::PyInt>() => return Err(e),
+        Err(_) => {}
     }
     if obj.is_instance_of::<pyo3::types::PyString>() {
         return Err(PyTypeError::new_err(format!(
@@ -190,22 +193,15 @@ pub(crate) fn port_of(obj: &Bound<'_, PyAny>) -> PyResult<u16> {
     int_in(obj, "port", 0..=u16::MAX as i128, "an integer in 0..=65535").map(|v| v as u16)
 }
 
+/// A seed, `seed` in the refusal: an integer in [0, 2**64), however large the one given.
 pub(crate) fn seed_of(obj: &Bound<'_, PyAny>) -> PyResult<u64> {
-    if obj.is_instance_of::<pyo3::types::PyBool>() || obj.is_instance_of::<pyo3::types::PyFloat>() {
-        return Err(PyTypeError::new_err(format!(
-            "seed must be an integer, got {}",
-            short_repr(obj)
-        )));
-    }
-    obj.extract::<u64>()
-        .map_err(|_| match obj.extract::<i128>() {
-            Ok(v) => PyValueError::new_err(format!(
-                "invalid seed = {v}: must be an integer in [0, 2**64)"
-            )),
-            Err(_) => {
-                PyTypeError::new_err(format!("seed must be an integer, got {}", short_repr(obj)))
-            }
-        })
+    int_in(
+        obj,
+        "seed",
+        0..=u64::MAX as i128,
+        "an integer in [0, 2**64)",
+    )
+    .map(|v| v as u64)
 }
 
 pub(crate) fn vec_of(obj: &Bound<'_, PyAny>, field: &str) -> PyResult<Vec<f64>> {

@@ -49,11 +49,15 @@ pub(crate) fn sea_spectrum_of(
 fn spectrum_at(
     hs: &Bound<'_, PyAny>,
     spectrum: Option<&Bound<'_, PyAny>>,
-    tp: Option<f64>,
-    gamma: Option<f64>,
+    tp: Option<&Bound<'_, PyAny>>,
+    gamma: Option<&Bound<'_, PyAny>>,
 ) -> PyResult<(f64, Spectrum)> {
     let hs = float_of(hs, "hs")?;
     fshv_core::sea::check_hs(hs).map_err(value_error)?;
+    // taken as objects, not f64: pyo3's own conversion raises an OverflowError naming
+    // nothing for an int past a float's range
+    let tp = tp.map(|v| float_of(v, "tp")).transpose()?;
+    let gamma = gamma.map(|v| float_of(v, "gamma")).transpose()?;
     Ok((hs, sea_spectrum_of(spectrum, tp, gamma, None)?.at(hs)))
 }
 
@@ -152,8 +156,8 @@ pub(crate) fn sea_components<'py>(
     n_components: &Bound<'py, PyAny>,
     seed: &Bound<'py, PyAny>,
     spectrum: Option<&Bound<'py, PyAny>>,
-    tp: Option<f64>,
-    gamma: Option<f64>,
+    tp: Option<&Bound<'py, PyAny>>,
+    gamma: Option<&Bound<'py, PyAny>>,
     scale_to_hs: bool,
     spreading: Option<&Bound<'py, PyAny>>,
 ) -> PyResult<Arrays4<'py>> {
@@ -175,8 +179,8 @@ pub(crate) fn spectrum_density<'py>(
     hs: &Bound<'py, PyAny>,
     omega: &Bound<'py, PyAny>,
     spectrum: Option<&Bound<'py, PyAny>>,
-    tp: Option<f64>,
-    gamma: Option<f64>,
+    tp: Option<&Bound<'py, PyAny>>,
+    gamma: Option<&Bound<'py, PyAny>>,
     scale_to_hs: bool,
 ) -> PyResult<Bound<'py, PyArray1<f64>>> {
     let (hs, sp) = spectrum_at(hs, spectrum, tp, gamma)?;

@@ -18,19 +18,33 @@ def is_real(v: Any) -> bool:
     return isinstance(v, numbers.Real) and not isinstance(v, (bool, np.bool_))
 
 
+def short_repr(value: Any) -> str:
+    """``repr(value)`` cut to 60 characters, as the core's errors cut it (an int of
+    thousands of digits stays readable in a message)."""
+    r = repr(value)
+    return r if len(r) <= 60 else r[:60] + "..."
+
+
 def real(name: str, value: Any) -> float:
-    """``value`` as a float, or a TypeError naming ``name``."""
+    """``value`` as a float, or an error naming ``name``: a TypeError when not a real
+    number, a ValueError for an int beyond a float's range (``float`` itself raises an
+    OverflowError naming nothing)."""
     if not is_real(value):
         raise TypeError(f"{name} must be a real number, got {type(value).__name__} {value!r}")
-    return float(value)
+    try:
+        return float(value)
+    except OverflowError:
+        raise ValueError(
+            f"invalid {name} = {short_repr(value)}: beyond the range of a float"
+        ) from None
 
 
 def positive_int(name: str, value: Any, minimum: int = 1) -> int:
     """``value`` as an int of at least ``minimum``, or an error naming ``name``."""
     if isinstance(value, bool) or not isinstance(value, (int, np.integer)):
-        raise TypeError(f"{name} must be an integer, got {value!r}")
+        raise TypeError(f"{name} must be an integer, got {short_repr(value)}")
     if value < minimum:
-        raise ValueError(f"invalid {name} = {value}: must be an integer >= {minimum}")
+        raise ValueError(f"invalid {name} = {short_repr(value)}: must be an integer >= {minimum}")
     return int(value)
 
 

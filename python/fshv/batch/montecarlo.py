@@ -24,6 +24,7 @@ from .._util.checks import (
     course_steps_rad,
     draw_spec,
     positive_int,
+    short_repr,
 )
 from .._util.interrupt import latched
 from .._util.progress import Progress
@@ -60,7 +61,7 @@ def _check_memory(n_runs: int, duration: float, slow_dt: float, decimate: int) -
     """Refuses batches whose results would not fit a laptop's memory, saying what to change."""
     if n_runs > MAX_BATCH_RUNS:
         raise ValueError(
-            f"invalid n_runs = {n_runs}: at most {MAX_BATCH_RUNS} runs per batch; split the study over several seeds"
+            f"invalid n_runs = {short_repr(n_runs)}: at most {MAX_BATCH_RUNS} runs per batch; split the study over several seeds"
         )
     if decimate > 0:
         samples = n_runs * (_core.ticks(float(duration), slow_dt) // decimate + 1)
@@ -248,6 +249,13 @@ def monte_carlo(
             else max(4 * workers, math.ceil(n_runs / 50))
         )
     chunk_size = positive_int("chunk_size", chunk_size)
+    if executor is not None and not callable(getattr(executor, "submit", None)):
+        raise TypeError(
+            f"executor must be a concurrent.futures.Executor (or have its submit), "
+            f"got {type(executor).__name__}"
+        )
+    if store is not None and not isinstance(store, (str, os.PathLike)):
+        raise TypeError(f"store must be a path (str or os.PathLike), got {type(store).__name__}")
     parts: Dict[int, Dict[str, Any]] = {}
     todo = [(0, n_runs)]
     st = None

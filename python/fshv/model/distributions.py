@@ -9,7 +9,7 @@ from __future__ import annotations
 from typing import Any, Dict, Mapping, Optional, Sequence, Tuple, Union
 
 from .. import _core
-from .._util.checks import is_real
+from .._util.checks import is_real, real, short_repr
 from .params import DEFAULTS, Vessel
 
 Range = Union[float, Tuple[float, float]]
@@ -22,14 +22,15 @@ SERVO_FIELDS: Tuple[str, ...] = tuple(_core.SERVO_FIELDS)
 def _range(name: str, value: Any) -> Tuple[float, float]:
     """A (low, high) pair from a number (fixed) or a pair, as floats."""
     if is_real(value):
-        return (float(value), float(value))
+        v = real(name, value)
+        return (v, v)
     try:
         lo, hi = value
     except (TypeError, ValueError):
         raise TypeError(f"{name} must be a number or a (low, high) pair, got {value!r}") from None
     if not (is_real(lo) and is_real(hi)):
         raise TypeError(f"{name} must hold real numbers, got {value!r}")
-    return (float(lo), float(hi))
+    return (real(f"{name}[0]", lo), real(f"{name}[1]", hi))
 
 
 _SW = DEFAULTS["swell"]
@@ -288,6 +289,8 @@ class Uncertainty:
         self.servo = servo
         self.servo_disturbance = servo_disturbance
         self.distribution = distribution
+        if fields is not None and not isinstance(fields, Mapping):
+            raise TypeError(f"fields must be a dict {{field: range}}, got {short_repr(fields)}")
         self.fields = dict(fields or {})
         known = set(Vessel.__dataclass_fields__) | set(SERVO_FIELDS) | {"a2", "b2"}
         unknown = sorted(set(self.fields) - known)

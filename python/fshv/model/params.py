@@ -31,7 +31,8 @@ def _pair(name: str, value: Any) -> Pair:
     the estimator's ``sigma_b`` is a (roll, yaw) pair)."""
     what = "(roll, yaw)" if name.endswith("sigma_b") else "(rudder, aileron)"
     if is_real(value):
-        return (float(value), float(value))
+        v = real(name, value)
+        return (v, v)
     if isinstance(value, (str, bytes)):
         raise TypeError(f"{name} must be a number or a pair {what}, got {value!r}")
     try:
@@ -40,12 +41,7 @@ def _pair(name: str, value: Any) -> Pair:
         raise TypeError(f"{name} must be a number or a pair {what}, got {value!r}") from None
     if len(items) != 2:
         raise ValueError(f"{name} must have 2 entries {what}, got {len(items)}: {value!r}")
-    out = []
-    for i, v in enumerate(items):
-        if not is_real(v):
-            raise TypeError(f"{name}[{i}] must be a real number, got {v!r}")
-        out.append(float(v))
-    return (out[0], out[1])
+    return (real(f"{name}[0]", items[0]), real(f"{name}[1]", items[1]))
 
 
 class _Params:

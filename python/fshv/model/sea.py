@@ -8,7 +8,7 @@ from typing import Any, Dict, Optional, Tuple, Union
 import numpy as np
 
 from .. import _core
-from .._util.checks import real
+from .._util.checks import real, short_repr
 from .params import DEFAULTS
 
 _SD = DEFAULTS["sea"]
@@ -94,6 +94,9 @@ class Sea:
     ) -> None:
         if not isinstance(spectrum, str):
             raise TypeError(f"spectrum must be a str, got {spectrum!r}")
+        if not isinstance(scale_to_hs, (bool, np.bool_)):
+            # bool() would make any object, "no" included, a yes
+            raise TypeError(f"scale_to_hs must be a bool, got {short_repr(scale_to_hs)}")
         # degrees, which the binding (taking rad) cannot name
         if not math.isfinite(real("direction_deg", direction_deg)):
             raise ValueError(f"invalid direction_deg = {direction_deg}: must be finite (deg)")

@@ -16,7 +16,7 @@ from __future__ import annotations
 import math
 from typing import Any, Callable, Dict, List, Mapping, Optional, Tuple
 
-from .._util.checks import is_real
+from .._util.checks import is_real, short_repr
 from ..model.params import Estimator, FlapLimits, Servo, Vessel, WaveGeometry
 
 #: The version of the file layout, ``[scenario] format``.
@@ -158,12 +158,20 @@ class Table:
         if key is None:
             return None
         v = self.data[key]
+
+        def converted(x: Any) -> float:
+            try:
+                return convert(float(x))
+            except OverflowError:
+                # an int past a float's range: tomllib reads integers of any size
+                raise self.error(key, f"{short_repr(x)} is beyond the range of a float") from None
+
         if is_real(v):
-            return convert(float(v))
+            return converted(v)
         if pair and isinstance(v, list):
             if len(v) != 2 or not all(is_real(x) for x in v):
                 raise self.error(key, f"must be a number or a pair of numbers, got {v!r}")
-            return (convert(float(v[0])), convert(float(v[1])))
+            return (converted(v[0]), converted(v[1]))
         what = "a number or a pair of numbers" if pair else "a number"
         raise self.error(key, f"must be {what}, got {kind_of(v)}")
 

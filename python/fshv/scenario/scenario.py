@@ -10,7 +10,7 @@ from dataclasses import dataclass
 from typing import Any, Dict, List, Optional, Tuple, Union
 
 from .. import _core
-from .._util.checks import draw_spec, is_real, plain_values
+from .._util.checks import draw_spec, is_real, plain_values, real
 from ..model.distributions import SeaDistribution, SwellDistribution, Uncertainty
 from ..model.params import DEFAULTS, Estimator, FlapLimits, Gains, Servo, Vessel, WaveGeometry
 from ..model.sea import Sea
@@ -38,9 +38,9 @@ def _limit(name: str, value: Any) -> Any:
     if value is None:
         return None
     if is_real(value):
-        return float(value)
+        return real(name, value)
     if isinstance(value, (tuple, list)) and len(value) == 2 and all(map(is_real, value)):
-        return (float(value[0]), float(value[1]))
+        return (real(f"{name}[0]", value[0]), real(f"{name}[1]", value[1]))
     raise TypeError(f"{name} must be None, a number or a pair (rudder, aileron), got {value!r}")
 
 

@@ -17,10 +17,11 @@ seas none (tests/test_stats.py checks beam seas roll more than head seas).
 from __future__ import annotations
 
 import math
-from typing import Any, Dict, Mapping, Optional, Sequence, Tuple, Union
+from typing import Any, Dict, Iterable, Mapping, Optional, Sequence, Tuple, Union
 
 import numpy as np
 
+from .._util.checks import finite, real
 from .._util.progress import Progress
 from ..batch.montecarlo import MonteCarloResult, SeaDistribution, Uncertainty, monte_carlo
 from ..manoeuvres import Suite
@@ -130,10 +131,9 @@ def _edges(c: np.ndarray, wrap: bool) -> np.ndarray:
 
 
 def _values(name: str, values: Any, positive: bool) -> Tuple[float, ...]:
-    try:
-        out = tuple(float(v) for v in values)
-    except TypeError:
-        raise TypeError(f"{name} must be a sequence of numbers, got {values!r}") from None
+    if not isinstance(values, Iterable) or isinstance(values, (str, bytes)):
+        raise TypeError(f"{name} must be a sequence of numbers, got {values!r}")
+    out = tuple(real(f"{name}[{i}]", v) for i, v in enumerate(values))
     if not out:
         raise ValueError(f"{name} must not be empty")
     for v in out:
@@ -246,7 +246,9 @@ def operability(
     template = _cell_sea(sea, spectrum, n_components)
     hs_v = _values("hs", hs, positive=True)
     head_v = _values("wave_heading_deg", wave_heading_deg, positive=False)
-    crit = {str(k): float(v) for k, v in dict(criteria).items()}
+    if not isinstance(criteria, Mapping):
+        raise TypeError(f"criteria must be a dict {{metric: maximum}}, got {criteria!r}")
+    crit = {str(k): real(f"criteria[{k!r}]", v) for k, v in criteria.items()}
     if not crit:
         raise ValueError("criteria must name at least one metric and its maximum")
     for k, top in crit.items():
@@ -259,6 +261,9 @@ def operability(
             f"unknown criterion metric(s) {', '.join(map(repr, unknown))}; known: {', '.join(METRIC_NAMES)}"
         )
     suite = course_deg if isinstance(course_deg, Suite) else None
+    if suite is None:
+        # checked here: the cells' wave directions are computed from it before any batch
+        course_deg = finite("course_deg", course_deg, "deg")
     shape = (len(hs_v), len(head_v))
     frac = np.zeros(shape)
     by = {k: np.zeros(shape) for k in crit}

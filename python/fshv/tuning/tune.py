@@ -31,7 +31,7 @@ from typing import Any, Dict, Mapping, Optional, Sequence, Tuple, Union
 
 import numpy as np
 
-from .._util.checks import positive_int
+from .._util.checks import finite, positive_int, real, short_repr
 from .._util.progress import Progress
 from ..batch.montecarlo import SeaDistribution, Uncertainty
 from ..manoeuvres import Suite
@@ -138,6 +138,10 @@ def search_space(
             lo, hi = (float(x) for x in bounds)  # type: ignore[union-attr]
         except (TypeError, ValueError):
             raise ValueError(f"bounds of {name!r} must be (low, high), got {bounds!r}") from None
+        except OverflowError:
+            raise ValueError(
+                f"invalid bounds of {name!r} = {short_repr(bounds)}: beyond the range of a float"
+            ) from None
         if not (math.isfinite(lo) and math.isfinite(hi) and 0.0 < lo < hi):
             raise ValueError(
                 f"invalid bounds of {name!r} = ({lo:g}, {hi:g}): need 0 < low < high, finite (log-uniform)"
@@ -283,6 +287,12 @@ def tune(
             )
         population_size = positive_int("population_size", population_size, minimum=2)
     suite = isinstance(course_deg, Suite)
+    if not suite:
+        # checked before the fingerprint is taken of them (the batches check them again)
+        if duration is None:
+            raise TypeError("tune needs a duration (s) with a course")
+        course_deg = finite("course_deg", course_deg, "deg")
+        duration = real("duration", duration)
     fresh_seed = seed + 1 if fresh_seed is None else fresh_seed
     draws = dict(
         n_runs=n_runs,
@@ -297,8 +307,8 @@ def tune(
     fingerprint = {
         "simulator": simulator.config(),
         "n_runs": n_runs,
-        "course_deg": course_deg.to_dict() if suite else float(course_deg),
-        "duration": None if suite else float(duration),
+        "course_deg": course_deg.to_dict() if suite else course_deg,
+        "duration": None if suite else duration,
         "sea": None if sea is None else sea.to_dict(),
         "uncertainty": None if uncertainty is None else uncertainty.to_dict(),
         "servo_disturbance": servo_disturbance,
@@ -368,11 +378,12 @@ def _constraint_specs(constraints: Optional[Mapping[str, float]]) -> Dict[str, f
     for key, bound in dict(constraints or {}).items():
         if isinstance(bound, bool) or not isinstance(bound, (int, float, np.integer, np.floating)):
             raise TypeError(f"the bound of constraint {key!r} must be a number, got {bound!r}")
-        if not math.isfinite(float(bound)):
+        value = real(f"constraints[{key!r}]", bound)
+        if not math.isfinite(value):
             raise ValueError(f"invalid bound of constraint {key!r} = {bound}: must be finite")
         if key not in SEPARATION_KEYS:
             Statistic(key)  # names a known statistic and metric
-        out[key] = float(bound)
+        out[key] = value
     return out
 
 
