@@ -58,6 +58,19 @@ PLANTS = {
     "ideal": {},
     "sensors": {"sensors": fshv.Sensors.typical()},
     "ramp": {"command_hold": "ramp"},
+    # MODEL.md §18's faults, a dropout of each rate gyro among them: a dropout reaches the
+    # firmware as a NaN it refuses (holding its last command), as in process
+    "faults": {
+        "sensors": fshv.Sensors(
+            noise={"roll": 1e-3, "yaw_rate": 1e-3},
+            faults={
+                "yaw_rate": [("dropout", 0.3, 0.45)],
+                "roll_rate": [("dropout", 0.7, 0.75)],
+                "yaw": [("spike", 0.6, 0.62, 0.05)],
+                "roll": [("stuck", 0.5, 0.8)],
+            },
+        )
+    },
 }
 
 
@@ -79,12 +92,15 @@ def test_lockstep_session_equals_simulator_run_bit_for_bit(controller, rate, pla
     assert report is not None and report["stopped"] is None
     c = report["counters"]
     assert c["held"] == 0 and c["malformed"] == 0 and c["applied"] == report["steps"]
-    assert client["answered"] == report["steps"] and client["refused"] == 0
+    # ticks whose sample the slow loop refused: those of a dropout (0.15 s + 0.05 s)
+    held = tr.metrics()["held_ticks_slow"]
+    assert held == (20 if plant == "faults" else 0)
+    assert client["answered"] == report["steps"] and client["refused"] == held
     rec = report["record"]
     every = m if rate == "fast" else 1
     np.testing.assert_array_equal(_bits(rec["sensors"][::every]), _bits(_measured_columns(tr, m)))
     np.testing.assert_array_equal(_bits(rec["truth"][::every]), _bits(_slow_columns(tr)))
-    if plant == "sensors":
+    if "sensors" in PLANTS[plant]:
         assert not np.array_equal(rec["sensors"], rec["truth"])  # measured, not the states
     else:
         assert rec["truth"] is rec["sensors"]
@@ -201,6 +217,29 @@ def test_the_python_codec_refuses_what_the_server_refuses():
             decode(bad)
     with pytest.raises(ValueError, match="carries 2 values"):
         encode(U_C, 1, (1.0,))
+
+
+def test_the_python_codec_takes_a_dropout_as_the_rust_one_does():
+    """A NaN in a sensor or end frame's φ, ψ, p or r is a dropout (MODEL.md §18) and
+    decodes, its bits kept; NaN anywhere else and any infinity is refused (as
+    ``fshv_core::hil::frame``'s test of the same rule)."""
+    for kind in (SENSORS, END):
+        for i in range(9):
+            for bad in (math.nan, math.inf, -math.inf):
+                values = [0.125 * (j + 1) for j in range(9)]
+                values[i] = bad
+                frame = encode(kind, 4, values)
+                if math.isnan(bad) and 1 <= i <= 4:
+                    got = decode(frame)[2]
+                    assert math.isnan(got[i]) and got[:i] + got[i + 1 :] == tuple(
+                        values[:i] + values[i + 1 :]
+                    )
+                else:
+                    with pytest.raises(ValueError, match="non_finite"):
+                        decode(frame)
+    for kind in (DELTA_CMD, U_C):
+        with pytest.raises(ValueError, match="non_finite"):
+            decode(encode(kind, 1, (0.0, math.nan)))
 
 
 def test_realtime_at_half_a_millisecond_reports_its_timing():
@@ -477,3 +516,13 @@ def test_bad_client_timeouts_and_stepper_commands_are_refused():
         with pytest.raises(ValueError, match="invalid command\\[[01]\\]"):
             s.step(bad)
     assert s.sensors()[0] == 0.0  # nothing stepped
+
+
+def test_a_client_whose_server_is_silent_times_out_saying_so():
+    """A socket that never answers: the client's read timeout is a TimeoutError (an
+    OSError) that says what happened, not EAGAIN's "resource temporarily unavailable"."""
+    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as silent:
+        silent.bind(("127.0.0.1", 0))
+        with pytest.raises(TimeoutError, match=r"no frame from the server within timeout = 0\.2 s"):
+            run_client(silent.getsockname(), Simulator(), 0.0, timeout=0.2)
+        assert decode(silent.recv(100))[0] == HELLO  # the client did say hello

@@ -13,7 +13,7 @@ use fshv_core::hil::server::{HilError, PlantServer, Rate, Report, ServerOptions,
 use fshv_core::sea::Components;
 use fshv_core::sim::{RunOptions, Simulator};
 use numpy::PyArray1;
-use pyo3::exceptions::{PyOSError, PyRuntimeError, PyTypeError, PyValueError};
+use pyo3::exceptions::{PyOSError, PyRuntimeError, PyTimeoutError, PyTypeError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -369,7 +369,16 @@ pub(crate) fn hil_client<'py>(
             let mut c = Client::connect((host.as_str(), port), Duration::from_secs_f64(timeout))?;
             client::run(&mut c, &mut fw)
         })
-        .map_err(|e| PyOSError::new_err(format!("HIL client: {e}")))?;
+        .map_err(|e| match e.kind() {
+            // a read timeout surfaces as EAGAIN ("resource temporarily unavailable") on
+            // Linux and as TimedOut elsewhere: say what it means
+            std::io::ErrorKind::WouldBlock | std::io::ErrorKind::TimedOut => {
+                PyTimeoutError::new_err(format!(
+                    "HIL client: no frame from the server within timeout = {timeout} s"
+                ))
+            }
+            _ => PyOSError::new_err(format!("HIL client: {e}")),
+        })?;
     let d = PyDict::new(py);
     d.set_item("answered", rep.answered)?;
     d.set_item("repeated", rep.repeated)?;

@@ -18,6 +18,7 @@ simulator's own controllers (f64) as firmware against a server; :func:`encode` a
 
 from __future__ import annotations
 
+import math
 import operator
 import struct
 import warnings
@@ -66,7 +67,7 @@ def encode(kind: int, seq: int, values: Sequence[float] = ()) -> bytes:
         The sequence number (a command carries the one of the sensor frame it answers).
     values : sequence of float
         The payload: 0, 2 or 9 values by kind. Non-finite values are encoded as given
-        (the server refuses such a frame: a way to test that it does).
+        (the server refuses a command that carries one: a way to test that it does).
 
     Returns
     -------
@@ -124,7 +125,8 @@ def decode(data: bytes) -> Tuple[int, int, Tuple[float, ...]]:
     ------
     ValueError
         When it is short, oversized, of another magic, version or kind, of a wrong
-        length or checksum, or carries a non-finite value.
+        length or checksum, or carries a non-finite value (but for a NaN in a sensor
+        or end frame's φ, ψ, p or r: a dropout, MODEL.md §18).
     """
     if len(data) < _HEADER.size + _CRC.size:
         raise ValueError("not an fshv HIL frame: short")
@@ -137,8 +139,11 @@ def decode(data: bytes) -> Tuple[int, int, Tuple[float, ...]]:
     if zlib.crc32(data[: _HEADER.size + n]) != crc:
         raise ValueError("not an fshv HIL frame: checksum")
     values = struct.unpack_from(f"<{n // 8}d", data, _HEADER.size)
-    if any(v != v or v in (float("inf"), float("-inf")) for v in values):
-        raise ValueError("not an fshv HIL frame: non_finite")
+    # a sensor frame's vessel channels (values 1 to 4) may be NaN: a dropout (MODEL.md §18)
+    may_drop_out = range(1, 5) if kind in (SENSORS, END) else range(0)
+    for i, v in enumerate(values):
+        if not math.isfinite(v) and not (math.isnan(v) and i in may_drop_out):
+            raise ValueError("not an fshv HIL frame: non_finite")
     return kind, seq, values
 
 

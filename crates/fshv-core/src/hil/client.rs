@@ -141,7 +141,8 @@ impl Firmware {
                 None => {
                     // the reference starts at the first heading measured, at tick 0
                     if self.refm.reset(s.yaw).is_err() {
-                        self.refused += 1; // not reached: frames carry finite values
+                        // a dropout at t = 0, which fshv's faults never start at (t0 > 0)
+                        self.refused += 1;
                     }
                     tick
                 }

@@ -19,6 +19,11 @@
 //!   16+N     4  CRC-32 (ISO-HDLC, as zlib's crc32) of bytes 0..16+N, u32 LE
 //! ```
 //!
+//! Every value is finite, with one exception: in a sensor or end frame, a vessel
+//! channel (φ, ψ, p, r) may be NaN, a dropout of MODEL.md §18 (the channel delivered
+//! nothing), so that firmware meets the plant's faults as the in-process controllers
+//! do. Infinities, and NaN anywhere else (t, δ, δ̇, a command), are refused.
+//!
 //! ```
 //! use fshv_core::hil::frame::{Body, Frame, MAX_FRAME_LEN};
 //! let mut buf = [0u8; MAX_FRAME_LEN];
@@ -71,6 +76,12 @@ impl Kind {
             5 => Kind::UC,
             _ => return None,
         })
+    }
+
+    /// Whether value `i` of this kind's payload may be NaN: a sensor or end frame's
+    /// vessel channels φ, ψ, p, r (values 1 to 4), which a dropout empties (MODEL.md §18).
+    pub const fn may_drop_out(self, i: usize) -> bool {
+        matches!(self, Kind::Sensors | Kind::End) && matches!(i, 1..=4)
     }
 
     /// The payload length this kind carries, bytes.
@@ -188,7 +199,7 @@ pub enum FrameError {
     Length,
     /// The CRC-32 does not match.
     Checksum,
-    /// A value is NaN or infinite.
+    /// A value is infinite, or NaN outside a sensor frame's vessel channels.
     NonFinite,
     /// The output buffer is smaller than the frame.
     BufferTooSmall,
@@ -292,7 +303,7 @@ impl Frame {
     }
 
     /// Writes the frame to the front of `out`; returns its length. Values are written as
-    /// they are (the decoder refuses non-finite ones).
+    /// they are (the decoder refuses the non-finite ones a frame may not carry).
     pub fn encode(&self, out: &mut [u8]) -> Result<usize, FrameError> {
         let n = self.len();
         if out.len() < n {
@@ -319,7 +330,7 @@ impl Frame {
     }
 
     /// Reads one whole datagram. Refuses anything that is not exactly one valid frame of
-    /// this version, with a finite payload.
+    /// this version, with a finite payload but for a dropout's NaN (see the module).
     pub fn decode(bytes: &[u8]) -> Result<Frame, FrameError> {
         if bytes.len() < HEADER_LEN + TRAILER_LEN {
             return Err(FrameError::Short);
@@ -365,7 +376,8 @@ impl Frame {
         let mut vals = [0.0f64; 9];
         for (i, v) in vals.iter_mut().take(len / 8).enumerate() {
             *v = f64_at(bytes, HEADER_LEN + 8 * i);
-            if !v.is_finite() {
+            let dropout = v.is_nan() && kind.may_drop_out(i);
+            if !(v.is_finite() || dropout) {
                 return Err(FrameError::NonFinite);
             }
         }
@@ -514,6 +526,48 @@ mod tests {
         );
         let names: [&str; 9] = FrameError::ALL.map(|e| e.name());
         assert_eq!(names[0], "short");
+    }
+
+    #[test]
+    fn a_dropout_is_a_nan_in_a_vessel_channel_only() {
+        let mut buf = [0u8; MAX_FRAME_LEN];
+        for (kind, make) in [
+            (Kind::Sensors, Body::Sensors as fn(Sensors) -> Body),
+            (Kind::End, Body::End),
+        ] {
+            for i in 0..9 {
+                for bad in [f64::NAN, f64::INFINITY, f64::NEG_INFINITY] {
+                    let mut v = sample().to_array();
+                    v[i] = bad;
+                    let f = Frame {
+                        seq: 3,
+                        body: make(Sensors::from_array(v)),
+                    };
+                    let n = f.encode(&mut buf).unwrap();
+                    let got = Frame::decode(&buf[..n]);
+                    if bad.is_nan() && (1..=4).contains(&i) {
+                        let Ok(Frame { body, .. }) = got else {
+                            panic!("{kind:?} value {i}: {got:?}")
+                        };
+                        let (Body::Sensors(s) | Body::End(s)) = body else {
+                            panic!("{body:?}")
+                        };
+                        let bits = |a: [f64; 9]| a.map(f64::to_bits);
+                        assert_eq!(bits(s.to_array()), bits(v), "{kind:?} value {i}");
+                    } else {
+                        assert_eq!(got, Err(FrameError::NonFinite), "{kind:?} {i} {bad}");
+                    }
+                }
+            }
+        }
+        for i in 0..2 {
+            let mut v = [0.5, 0.25];
+            v[i] = f64::NAN;
+            for body in [Body::DeltaCmd(v), Body::UC(v)] {
+                let n = Frame { seq: 1, body }.encode(&mut buf).unwrap();
+                assert_eq!(Frame::decode(&buf[..n]), Err(FrameError::NonFinite));
+            }
+        }
     }
 
     #[test]
