@@ -34,6 +34,9 @@ def test_each_metric_is_that_of_the_log(run):
         "koyama_cost": np.mean(e**2 + KOYAMA_LAMBDA * d(run.delta[:, 0]) ** 2),
         "rms_u_c_fast_r": _rms(run.fast.u_c[:, 0]),
         "rms_u_c_fast_a": _rms(run.fast.u_c[:, 1]),
+        # both surfaces' δ̇ over every substep, as the slow one over the ticks
+        "rms_delta_rate_fast_deg_s": _rms(d(run.fast.delta_rate)),
+        "rms_delta_rate_deg_s": _rms(d(run.delta_rate)),
     }
     turning = np.abs(d(run.yaw_ref) - 30.0) > 1.0
     expected["max_roll_turn_deg"] = np.max(np.abs(d(run.roll[turning])))
@@ -50,17 +53,18 @@ def test_each_metric_is_that_of_the_log(run):
 def test_new_names_come_after_the_old_ones():
     names = list(fshv.METRIC_NAMES)
     assert names[:2] == ["rms_heading_error_deg", "max_heading_error_deg"]
-    # the flap activity of both surfaces, the newest
-    assert names[-1] == "rms_delta_rate_deg_s"
-    # MODEL.md §18's counts, before it
-    assert names[-6:-1] == [
+    # the flap activity of both surfaces over every substep, the newest; at the ticks
+    # before it
+    assert names[-2:] == ["rms_delta_rate_deg_s", "rms_delta_rate_fast_deg_s"]
+    # MODEL.md §18's counts, before them
+    assert names[-7:-2] == [
         "held_ticks_slow",
         "rejected_roll",
         "rejected_yaw",
         "rejected_roll_rate",
         "rejected_yaw_rate",
     ]
-    assert names[-18:-6] == [
+    assert names[-19:-7] == [
         "rms_roll_rate_deg_s",
         "max_roll_rate_deg_s",
         "rms_delta_rate_r_deg_s",

@@ -175,8 +175,10 @@ class Trajectory:
         under the zero-order hold is the peak of its spike, MODEL.md §15); the faults' counts
         ``held_ticks_slow`` and ``rejected_roll``/``_yaw``/``_roll_rate``/``_yaw_rate``
         (MODEL.md §18); ``rms_delta_rate_deg_s``, the flap activity of both surfaces,
-        √((``rms_delta_rate_r_deg_s``² + ``rms_delta_rate_a_deg_s``²)/2); plus
-        ``diverged`` (0/1)."""
+        √((``rms_delta_rate_r_deg_s``² + ``rms_delta_rate_a_deg_s``²)/2);
+        ``rms_delta_rate_fast_deg_s``, the same over every fast substep (a fast loop can
+        move its flaps inside each tick and have them at rest at the ticks, which the slow
+        samples miss); plus ``diverged`` (0/1)."""
         m = dict(self._metrics)
         m["diverged"] = float(self.diverged)
         return m

@@ -39,10 +39,12 @@
 //!   sample the slow controller refused, holding its last δ_cmd; without an estimator)
 //!   and `rejected_roll`/`_yaw`/`_roll_rate`/`_yaw_rate` (samples the slow estimator left
 //!   out, non-finite or gated); 0 when there is nothing to count;
-//! - last, `rms_delta_rate_deg_s`, the flap activity of both surfaces:
-//!   √((rms_delta_rate_r_deg_s² + rms_delta_rate_a_deg_s²)/2), the rms of δ̇ over both
-//!   surfaces' slow samples (each metric is appended at the end, so that every older
-//!   column keeps its position).
+//! - `rms_delta_rate_deg_s`, the flap activity of both surfaces at the slow samples:
+//!   √((rms_delta_rate_r_deg_s² + rms_delta_rate_a_deg_s²)/2);
+//! - last, `rms_delta_rate_fast_deg_s`, the same rms of δ̇ over both surfaces taken at
+//!   *every* fast substep (the engine fills it in): a fast loop can move its flaps inside
+//!   each tick and have them at rest at t_k, which the slow samples cannot see (each
+//!   metric is appended at the end, so that every older column keeps its position).
 
 #[cfg(doc)]
 use crate::control::{CourseSchedule, CourseSteps};
@@ -71,7 +73,7 @@ pub const KOYAMA_LAMBDA: f64 = 0.1;
 pub const KOYAMA_ROLL_WEIGHT: f64 = 0.0;
 
 /// How many metrics a run has.
-pub const N_METRICS: usize = 36;
+pub const N_METRICS: usize = 37;
 
 /// Names of the metrics, in [`Metrics::to_array`] order ([`LIMIT_METRIC_NAMES`] from the
 /// 13th, then the seakeeping and autopilot measures, the faults' counts, and the newest
@@ -113,6 +115,7 @@ pub const METRIC_NAMES: [&str; N_METRICS] = [
     "rejected_roll_rate",
     "rejected_yaw_rate",
     "rms_delta_rate_deg_s",
+    "rms_delta_rate_fast_deg_s",
 ];
 
 /// The metrics of one run.
@@ -165,6 +168,8 @@ pub struct Metrics {
     pub held_ticks_slow: f64,
     /// Samples of [φ, ψ, p, r] the slow estimator left out (§18; the engine fills them in).
     pub rejected: [f64; 4],
+    /// rms δ̇ over both surfaces at every fast substep, deg/s (the engine fills it in).
+    pub rms_delta_rate_fast_deg_s: f64,
 }
 
 impl Metrics {
@@ -208,6 +213,7 @@ impl Metrics {
             self.rejected[2],
             self.rejected[3],
             self.rms_delta_rate_both_deg_s(),
+            self.rms_delta_rate_fast_deg_s,
         ]
     }
 
@@ -371,6 +377,7 @@ impl MetricsAcc {
                 rms_u_c_fast: [f64::NAN; 2],
                 held_ticks_slow: 0.0,
                 rejected: [0.0; 4],
+                rms_delta_rate_fast_deg_s: f64::NAN,
             };
         }
         let n = self.n as f64;
@@ -402,6 +409,7 @@ impl MetricsAcc {
             rms_u_c_fast: [0.0; 2], // the engine's substeps fill them in
             held_ticks_slow: 0.0,   // the engine fills it in
             rejected: [0.0; 4],     // the engine fills them in
+            rms_delta_rate_fast_deg_s: 0.0, // the engine's substeps fill it in
         }
     }
 }

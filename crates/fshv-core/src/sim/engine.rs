@@ -239,6 +239,14 @@ impl<'a, T: Real> Engine<'a, T> {
         self.u_c_stats.sum_sq.map(|s| (s / n).sqrt())
     }
 
+    /// rms δ̇ of both surfaces over every fast substep taken so far, deg/s (NaN before
+    /// the first): the flap activity including what the flaps do between the ticks,
+    /// which the slow samples of `rms_delta_rate_deg_s` do not see.
+    pub fn rms_delta_rate_fast_deg_s(&self) -> f64 {
+        let n = self.u_c_stats.n as f64;
+        (self.u_c_stats.sum_sq_rate / (2.0 * n)).sqrt().to_degrees()
+    }
+
     /// One slow tick at t_k: controllers, then (unless `last`) the plant and the
     /// reference advance to t_{k+1}. Returns what was computed at t_k, and a [`Stop`] if
     /// the state at t_{k+1} is non-finite or capsized; `Err` if the controllers could
@@ -531,6 +539,8 @@ fn substep_loop<T: Real>(
 struct UcStats {
     max: [f64; 2],
     sum_sq: [f64; 2],
+    /// Σ δ̇² of both surfaces (rad²/s²) at the same instants as u_c.
+    sum_sq_rate: f64,
     n: u64,
 }
 
@@ -569,6 +579,8 @@ fn fast_sample<T: Real>(
         }
         *sq += u * u;
     }
+    // the true flap rate, not the measured one: what the flaps do between the ticks
+    u_c_stats.sum_sq_rate += z2[0] * z2[0] + z2[1] * z2[1];
     u_c_stats.n += 1;
     log(plant.time(), (z1, z2), (m1, m2), &out.u_c);
     Ok((out, m1))

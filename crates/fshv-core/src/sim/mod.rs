@@ -262,6 +262,7 @@ impl Simulator {
         log.metrics.limits = eng.limit_metrics();
         log.metrics.max_u_c = eng.max_u_c();
         log.metrics.rms_u_c_fast = eng.rms_u_c_fast();
+        log.metrics.rms_delta_rate_fast_deg_s = eng.rms_delta_rate_fast_deg_s();
         let (held, rejected) = eng.fault_counts();
         log.metrics.held_ticks_slow = held as f64;
         log.metrics.rejected = rejected.map(|n| n as f64);

@@ -396,6 +396,15 @@ fn seakeeping_metrics_are_those_of_the_logged_arrays() {
         close(m.rms_u_c_fast[i], energy, "rms u_c over the substeps");
         assert!(fast.u_c.len() > log.u_c.len() && energy > 0.0);
     }
+    // the flap activity over every substep: both surfaces' δ̇ in the fast log
+    let fast = log.fast.as_ref().unwrap();
+    let both = rms(&mut fast.delta_rate.iter().flat_map(|d| [deg(d[0]), deg(d[1])]));
+    close(m.rms_delta_rate_fast_deg_s, both, "rms δ̇ over the substeps");
+    let at_ticks = m.rms_delta_rate_both_deg_s();
+    assert!(
+        both > 0.0 && (both - at_ticks).abs() > 1e-9 * at_ticks,
+        "{both} {at_ticks}"
+    );
     let turning = |k: usize| deg(crate::real::wrap_pi(log.yaw_ref[k] - o.course)).abs() > 1.0;
     let turn = max(&mut (0..log.t.len())
         .filter(|&k| turning(k))
