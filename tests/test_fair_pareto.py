@@ -119,7 +119,7 @@ def test_the_readout_and_the_verdict_on_hand_made_fronts():
         fronts, diff, {"rise_over_baseline": 0.5, "baseline_over_rise": 0.0}, r, True, OBJECTIVES
     )
     assert text.startswith("The rise_dob front covers more")
-    assert "Only state_feedback's front reaches p95:rms_delta_rate_deg_s below 5" in text
+    assert f"Only state_feedback's front reaches {OBJECTIVES[2]} below 5" in text
     assert "its best p95:rms_heading_error_deg is 0.1, lower than the knee's 0.3" in text
     assert "may not have converged" not in text
     assert "may not have converged" in _verdict(

@@ -170,8 +170,13 @@ def objective_of(objective: Any) -> List[Any]:
 
 #: The Pareto objectives of the fair study (issue 22; ``tune(objective=list(...),
 #: sampler="nsga2")``): heading, roll and flap activity, each the p95 over the draws (of
-#: the suite's weighted mean).
-PARETO_OBJECTIVES = ("p95:rms_heading_error_deg", "p95:rms_roll_deg", "p95:rms_delta_rate_deg_s")
+#: the suite's weighted mean). The flap activity is taken over every fast substep: at the
+#: ticks only, a stiff fast loop's flaps look at rest while they move (docs/fair.md).
+PARETO_OBJECTIVES = (
+    "p95:rms_heading_error_deg",
+    "p95:rms_roll_deg",
+    "p95:rms_delta_rate_fast_deg_s",
+)
 
 #: The fair study's constraints: no run diverged (always), at most 1 % of the substeps at
 #: a stop and 5 % at a rate limit, p95 over the draws, each surface (of a suite: in its
