@@ -178,3 +178,49 @@ def test_a_scenario_file_names_the_huge_key(line, key):
     huge = text.replace(line, f"{name} = {HUGE}", 1)
     with pytest.raises(fshv.scenario.ScenarioError, match=rf"{key}: {SHORT} is beyond"):
         Scenario.from_toml(huge)
+
+
+def test_the_analysis_tools_name_the_huge_argument():
+    pytest.importorskip("control")
+    from fshv import analysis
+
+    sim = Simulator()
+    with pytest.raises(ValueError, match=rf"invalid course_deg = {SHORT}: beyond"):
+        analysis.step_comparison(sim, course_deg=HUGE)
+    with pytest.raises(ValueError, match=rf"invalid duration = {SHORT}: beyond"):
+        analysis.step_comparison(sim, duration=HUGE)
+    with pytest.raises(ValueError, match=rf"invalid k1 = {SHORT}: beyond"):
+        analysis.time_scales(simulator=sim, k1=HUGE)
+    with pytest.raises(ValueError, match=r"invalid omega = .*: an entry is beyond the range"):
+        analysis.margins(sim, omega=[1.0, HUGE])
+    with pytest.raises(ValueError, match=rf"invalid amplitude = {SHORT}: beyond"):
+        analysis.frequency_response(sim, "rudder", [1.0], amplitude=HUGE)
+
+
+def test_the_gains_a_tuner_applies_and_a_seas_elevation_name_the_huge_value():
+    from fshv.tuning import apply_gains
+
+    gains = fshv.Gains()
+    for name in ("k1_0", "c1_r"):
+        with pytest.raises(ValueError, match=rf"invalid {name} = {SHORT}: beyond"):
+            apply_gains(gains, {name: HUGE})
+    sea = fshv.Sea(1.0, n_components=5)
+    with pytest.raises(ValueError, match=r"invalid t = .*: an entry is beyond the range"):
+        sea.elevation([0.0, HUGE])
+    with pytest.raises(ValueError, match=rf"invalid north = {SHORT}: beyond"):
+        sea.elevation(0.0, north=HUGE)
+    for field, call in (
+        ("omega", lambda: fshv.Sea.from_components([HUGE], [0.1], [0.0], [0.0])),
+        ("omega", lambda: sea.spectrum_density([1.0, HUGE])),
+    ):
+        with pytest.raises(ValueError, match=rf"invalid {field} = .*: an entry is beyond"):
+            call()
+
+
+def test_a_hil_frame_of_a_huge_value_or_seq_is_refused_by_name():
+    from fshv.hil import U_C, encode
+
+    with pytest.raises(ValueError, match=rf"invalid values\[0\] = {SHORT}: beyond the range"):
+        encode(U_C, 1, (HUGE, 0.0))
+    with pytest.raises(ValueError, match=rf"invalid seq = {SHORT}: must be in 0"):
+        encode(U_C, HUGE, (0.0, 0.0))

@@ -210,6 +210,13 @@ pub(crate) fn vec_of(obj: &Bound<'_, PyAny>, field: &str) -> PyResult<Vec<f64>> 
     }
     let np = obj.py().import("numpy")?;
     let arr = np.call_method1("asarray", (obj, "float64")).map_err(|e| {
+        if e.is_instance_of::<pyo3::exceptions::PyOverflowError>(obj.py()) {
+            // an int past ±1.8e308 is a value out of range, not a wrong type
+            return PyValueError::new_err(format!(
+                "invalid {field} = {}: an entry is beyond the range of a float",
+                short_repr(obj)
+            ));
+        }
         PyTypeError::new_err(format!("{field} must be a 1-D array of numbers: {e}"))
     })?;
     let ndim: usize = arr.getattr("ndim")?.extract()?;

@@ -39,6 +39,17 @@ def real(name: str, value: Any) -> float:
         ) from None
 
 
+def real_array(name: str, value: Any) -> np.ndarray:
+    """``value`` as a float64 array, or a ValueError naming ``name`` when an entry is an
+    int beyond a float's range (NumPy raises an OverflowError naming nothing)."""
+    try:
+        return np.asarray(value, dtype=float)
+    except OverflowError:
+        raise ValueError(
+            f"invalid {name} = {short_repr(value)}: an entry is beyond the range of a float"
+        ) from None
+
+
 def positive_int(name: str, value: Any, minimum: int = 1) -> int:
     """``value`` as an int of at least ``minimum``, or an error naming ``name``."""
     if isinstance(value, bool) or not isinstance(value, (int, np.integer)):

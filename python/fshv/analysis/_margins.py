@@ -8,6 +8,7 @@ from typing import Any, Dict, List, Optional, Sequence
 
 import numpy as np
 
+from .._util.checks import real_array
 from ._linear import SURFACES, _control, linearize
 from ._scales import CONTROLLERS
 
@@ -150,7 +151,7 @@ def loop_margins(L: Any, omega: Optional[Sequence[float]] = None) -> Dict[str, A
         A bad ``omega``.
     """
     ct = _control()
-    w = np.logspace(-3, 5, 801) if omega is None else np.asarray(omega, dtype=float)
+    w = np.logspace(-3, 5, 801) if omega is None else real_array("omega", omega)
     if w.ndim != 1 or w.size < 2 or not np.all(np.isfinite(w)) or np.any(w < 0):
         raise ValueError(f"invalid omega: must be >= 2 finite frequencies >= 0, got {omega!r}")
     nan = float("nan")

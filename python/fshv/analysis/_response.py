@@ -26,6 +26,7 @@ from typing import Any, Dict, Optional, Sequence
 
 import numpy as np
 
+from .._util.checks import finite, real
 from ._linear import SURFACES, _control, _surface
 
 
@@ -41,9 +42,7 @@ def _fit_sine(t: np.ndarray, y: np.ndarray, omega: float) -> "tuple[complex, flo
 
 
 def _real(name: str, v: Any, positive: bool = True) -> float:
-    if isinstance(v, bool) or not isinstance(v, numbers.Real):
-        raise TypeError(f"{name} must be a real number, got {v!r}")
-    x = float(v)
+    x = real(name, v)
     if not (math.isfinite(x) and (x > 0 if positive else x >= 0)):
         raise ValueError(f"invalid {name} = {x}: must be finite and {'>' if positive else '>='} 0")
     return x
@@ -250,10 +249,11 @@ def step_comparison(
             name="course_coupled",
         )
     assert set(REFERENCE) <= set(models["reference"].output_labels)
-    tr = sim.run(float(course_deg), float(duration), seed=seed)
+    course_deg, duration = finite("course_deg", course_deg, "deg"), real("duration", duration)
+    tr = sim.run(course_deg, duration, seed=seed)
     if tr.diverged:
         raise RuntimeError(f"the simulated course change diverged at t = {tr.diverged_at:g} s")
-    psi_c = math.radians(float(course_deg))
+    psi_c = math.radians(course_deg)
     res = ct.forced_response(sys, T=tr.t, U=np.full(len(tr.t), psi_c))
     y = np.asarray(res.outputs)
     yaw_lin, roll_lin = y[0], y[1]

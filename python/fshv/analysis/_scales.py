@@ -71,6 +71,7 @@ from typing import Any, Dict, List, Optional
 import numpy as np
 
 from .. import _core
+from .._util.checks import real
 from ..model.params import Gains, Servo, Vessel
 
 #: Below this min|fast| / max|slow| ratio the time scales are not well separated.
@@ -395,9 +396,7 @@ class _Setup:
         if k1 is None:
             self.k1 = self.gains.k1_0
         else:
-            if isinstance(k1, bool) or not isinstance(k1, (int, float, np.integer, np.floating)):
-                raise TypeError(f"k1 must be a real number, got {k1!r}")
-            self.k1 = float(k1)
+            self.k1 = real("k1", k1)
             if not (math.isfinite(self.k1) and self.k1 >= 0.0):
                 raise ValueError(f"invalid k1 = {self.k1}: must be finite and >= 0")
 

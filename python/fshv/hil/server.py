@@ -26,7 +26,7 @@ import zlib
 from typing import Any, Dict, Mapping, Optional, Sequence, Tuple, Union
 
 from .. import _core
-from .._util.checks import course_rad
+from .._util.checks import course_rad, is_real, real, short_repr
 from ..model.sea import Sea
 from ..simulator import Simulator
 
@@ -99,7 +99,10 @@ def encode(kind: int, seq: int, values: Sequence[float] = ()) -> bytes:
     except TypeError:
         raise TypeError(f"seq must be an integer, got {seq!r}") from None
     if not 0 <= seq < 2**64:
-        raise ValueError(f"invalid seq = {seq}: must be in 0 ... 2**64 - 1")
+        raise ValueError(f"invalid seq = {short_repr(seq)}: must be in 0 ... 2**64 - 1")
+    for i, v in enumerate(values):
+        if is_real(v):
+            real(f"values[{i}]", v)  # an int past a float's range, named
     try:
         payload = struct.pack(f"<{n // 8}d", *values)
     except struct.error:

@@ -8,7 +8,7 @@ from typing import Any, Dict, Optional, Tuple, Union
 import numpy as np
 
 from .. import _core
-from .._util.checks import real, short_repr
+from .._util.checks import real, real_array, short_repr
 from .params import DEFAULTS
 
 _SD = DEFAULTS["sea"]
@@ -210,7 +210,10 @@ class Sea:
         """
         scalar = np.ndim(t) == 0
         out = _core.sea_elevation(
-            self._c, np.atleast_1d(np.asarray(t, dtype=float)), float(north), float(east)
+            self._c,
+            np.atleast_1d(real_array("t", t)),
+            real("north", north),
+            real("east", east),
         )
         return out[0] if scalar else out
 

@@ -8,6 +8,7 @@ from typing import Any, Callable, Dict, List, Mapping, Optional, Union
 
 import numpy as np
 
+from .._util.checks import real
 from ..batch.montecarlo import MonteCarloResult, monte_carlo
 from ..manoeuvres import Suite
 from ..model.params import Gains
@@ -49,10 +50,10 @@ def apply_gains(gains: Gains, values: Mapping[str, float]) -> Gains:
     for name, v in values.items():
         base, _, surface = name.partition("_")
         if name in ("k1_0", "kp_sf", "kd_sf") or surface not in ("r", "a"):
-            changes[name] = float(v)
+            changes[name] = real(name, v)
         else:
             pair = list(changes.get(base, getattr(gains, base)))
-            pair[0 if surface == "r" else 1] = float(v)
+            pair[0 if surface == "r" else 1] = real(name, v)
             changes[base] = tuple(pair)
     return gains.replace(**changes)
 

@@ -140,10 +140,9 @@ impl Firmware {
             let elapsed = match self.last_tick {
                 None => {
                     // the reference starts at the first heading measured, at tick 0
-                    if self.refm.reset(s.yaw).is_err() {
-                        // a dropout at t = 0, which fshv's faults never start at (t0 > 0)
-                        self.refused += 1;
-                    }
+                    // an Err is a dropout of ψ at t = 0 (fshv's faults start at t0 > 0):
+                    // the slow loop refuses the same sample below, which counts it once
+                    let _ = self.refm.reset(s.yaw);
                     tick
                 }
                 Some(last) => tick - last,
