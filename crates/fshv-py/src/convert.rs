@@ -51,8 +51,8 @@ pub(crate) fn short_repr(obj: &Bound<'_, PyAny>) -> String {
 pub(crate) fn pair_of(obj: &Bound<'_, PyAny>, field: &str) -> PyResult<[f64; 2]> {
     match float_of(obj, field) {
         Ok(x) => return Ok([x, x]),
-        // an int is a number, too large or not: its refusal is float_of's, not "a pair"
-        Err(e) if obj.is_instance_of::<pyo3::types::PyInt>() => return Err(e),
+        // only "not a number" may be a pair; a number out of range is float_of's refusal
+        Err(e) if !e.is_instance_of::<PyTypeError>(obj.py()) => return Err(e),
         Err(_) => {}
     }
     if obj.is_instance_of::<pyo3::types::PyString>() {

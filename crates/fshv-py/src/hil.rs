@@ -370,13 +370,10 @@ pub(crate) fn hil_client<'py>(
             client::run(&mut c, &mut fw)
         })
         .map_err(|e| match e.kind() {
-            // a read timeout surfaces as EAGAIN ("resource temporarily unavailable") on
-            // Linux and as TimedOut elsewhere: say what it means
-            std::io::ErrorKind::WouldBlock | std::io::ErrorKind::TimedOut => {
-                PyTimeoutError::new_err(format!(
-                    "HIL client: no frame from the server within timeout = {timeout} s"
-                ))
-            }
+            // Client::recv's read timeout
+            std::io::ErrorKind::TimedOut => PyTimeoutError::new_err(format!(
+                "HIL client: no frame from the server within timeout = {timeout} s"
+            )),
             _ => PyOSError::new_err(format!("HIL client: {e}")),
         })?;
     let d = PyDict::new(py);

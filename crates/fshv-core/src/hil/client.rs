@@ -73,10 +73,22 @@ impl Client {
     }
 
     /// The next frame from the server (datagrams that are not frames are counted in
-    /// [`malformed`](Self::malformed) and skipped); a timeout is an error.
+    /// [`malformed`](Self::malformed) and skipped); a timeout is an error of kind
+    /// [`TimedOut`](io::ErrorKind::TimedOut).
     pub fn recv(&mut self) -> io::Result<Frame> {
         loop {
-            let n = self.socket.recv(&mut self.buf)?;
+            // a read timeout is EAGAIN on Linux ("resource temporarily unavailable"),
+            // TimedOut elsewhere: one kind, saying what happened
+            let n = self
+                .socket
+                .recv(&mut self.buf)
+                .map_err(|e| match e.kind() {
+                    io::ErrorKind::WouldBlock | io::ErrorKind::TimedOut => io::Error::new(
+                        io::ErrorKind::TimedOut,
+                        "no frame from the server within the read timeout",
+                    ),
+                    _ => e,
+                })?;
             match Frame::decode(&self.buf[..n.min(self.buf.len())]) {
                 Ok(f) => return Ok(f),
                 Err(_) => self.malformed += 1,

@@ -10,8 +10,6 @@
 
 use crate::real::TOINT;
 
-/// 2⁵²: from here on every float is whole.
-const BIG: f64 = 4_503_599_627_370_496.0;
 /// 2⁻⁵⁰ = 8u: [`quotient_rounded`]'s margin, relative to the quotient.
 const MARGIN: f64 = f64::from_bits(0x3cd0_0000_0000_0000);
 
@@ -26,7 +24,7 @@ pub(super) fn reciprocal(q: f64) -> f64 {
     }
 }
 
-/// round_half_away(fl(v / q)) from `inv_q` = [`reciprocal`]`(q)` without the division,
+/// round(fl(v / q)) from `inv_q` = [`reciprocal`]`(q)` without the division,
 /// and whether it is certainly that. fl(v · inv_q) is within (2u + u²)|v/q| of v/q (two
 /// roundings) and fl(v/q) within u|v/q|; so when fl(v · inv_q) is farther than
 /// 2⁻⁵⁰ = 8u times itself from every half-integer, both round to the same integer and
@@ -48,28 +46,12 @@ pub(super) fn quotient_rounded(v: f64, inv_q: f64) -> (f64, bool) {
     (f64::from_bits(r.to_bits() | (y.to_bits() & SIGN)), sure)
 }
 
-/// round_half_away(fl(v / q)): the reference, out of line (a call, so that LLVM cannot
-/// fold both paths into selects that would wait for the division).
+/// round(fl(v / q)), halves away from zero: the reference, out of line (a call, so that
+/// LLVM cannot fold both paths into selects that would wait for the division).
 #[cold]
 #[inline(never)]
 pub(super) fn quotient_rounded_exact(v: f64, q: f64) -> f64 {
-    round_half_away(v / q)
-}
-
-/// x rounded to an integer, halves away from zero: `f64::round` bit for bit (tested),
-/// without its libm call (x86-64's baseline has no rounding instruction) and without
-/// branches, so that the four channels of a sample round as one vector.
-#[inline(always)]
-pub(super) fn round_half_away(x: f64) -> f64 {
-    let a = x.abs();
-    let r = (a + BIG) - BIG; // to nearest, ties to even (exact below 2^52)
-    let r = if r - a == -0.5 { r + 1.0 } else { r }; // ties away from zero instead
-                                                     // −0.3 rounds to −0.0, as `round` does; beyond 2^52 (and ±∞) x itself, NaN quieted
-    if a < BIG {
-        r.copysign(x)
-    } else {
-        x + 0.0
-    }
+    (v / q).round()
 }
 
 #[cfg(test)]
@@ -110,7 +92,7 @@ mod tests {
             let inv = reciprocal(q);
             let mut check = |v: f64| {
                 let (r, ok) = quotient_rounded(v, inv);
-                let exact = round_half_away(v / q);
+                let exact = (v / q).round();
                 total += 1;
                 if (v * (1.0 / q)).round().to_bits() != exact.to_bits() {
                     naive_wrong += 1; // the product alone would be wrong here
@@ -171,40 +153,5 @@ mod tests {
             .count();
         assert!(sure >= n - 10, "{sure} of {n}");
         assert!(reciprocal(1e-310).is_nan() && reciprocal(f64::MIN_POSITIVE / 4.0).is_nan());
-    }
-
-    #[test]
-    fn round_half_away_is_std_round_bit_for_bit() {
-        let mut x = 0x9e37_79b9_7f4a_7c15u64;
-        let mut draws = Vec::new();
-        for _ in 0..200_000 {
-            // xorshift bits as floats of every magnitude, and halves near integers
-            let f = f64::from_bits(xorshift(&mut x));
-            draws.push(f);
-            draws.push((x % 20_001) as f64 / 2.0 - 5_000.0);
-        }
-        let edges = [
-            0.0,
-            -0.0,
-            0.5,
-            -0.5,
-            0.49999999999999994,
-            -0.49999999999999994,
-            1.5,
-            2.5,
-            -2.5,
-            4_503_599_627_370_495.5,
-            4_503_599_627_370_496.0,
-            -4_503_599_627_370_497.0,
-            f64::MAX,
-            f64::MIN_POSITIVE,
-            -5e-324,
-            f64::INFINITY,
-            f64::NEG_INFINITY,
-        ];
-        for v in edges.into_iter().chain(draws) {
-            assert_eq!(round_half_away(v).to_bits(), v.round().to_bits(), "{v:e}");
-        }
-        assert!(round_half_away(f64::NAN).is_nan());
     }
 }

@@ -534,7 +534,7 @@ fn substep_loop<T: Real>(
     Ok((first, delta_hat))
 }
 
-/// max |u_c| and Σ u_c² of each surface, and the samples counted.
+/// max |u_c| and Σ u_c² of each surface, Σ δ̇² of both, and the samples counted.
 #[derive(Debug, Clone, Copy, Default)]
 struct UcStats {
     max: [f64; 2],

@@ -405,7 +405,9 @@ fn seakeeping_metrics_are_those_of_the_logged_arrays() {
         both > 0.0 && (both - at_ticks).abs() > 1e-9 * at_ticks,
         "{both} {at_ticks}"
     );
-    let turning = |k: usize| deg(crate::real::wrap_pi(log.yaw_ref[k] - o.course)).abs() > 1.0;
+    let turning = |k: usize| {
+        deg(crate::real::wrap_pi(log.yaw_ref[k] - o.course)).abs() > crate::metrics::TURN_BAND_DEG
+    };
     let turn = max(&mut (0..log.t.len())
         .filter(|&k| turning(k))
         .map(|k| deg(log.roll[k])));
