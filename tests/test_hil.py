@@ -92,9 +92,11 @@ def test_lockstep_session_equals_simulator_run_bit_for_bit(controller, rate, pla
     assert report is not None and report["stopped"] is None
     c = report["counters"]
     assert c["held"] == 0 and c["malformed"] == 0 and c["applied"] == report["steps"]
-    # ticks whose sample the slow loop refused: those of a dropout (0.15 s + 0.05 s)
+    # ticks whose sample the slow loop refused: those of the dropouts' windows
     held = tr.metrics()["held_ticks_slow"]
-    assert held == (20 if plant == "faults" else 0)
+    faults = PLANTS[plant]["sensors"].faults if plant == "faults" else {}
+    dropped = sum(t1 - t0 for f in faults.values() for kind, t0, t1, *_ in f if kind == "dropout")
+    assert held == round(dropped / sim.slow_dt) and (held > 0) == (plant == "faults")
     assert client["answered"] == report["steps"] and client["refused"] == held
     rec = report["record"]
     every = m if rate == "fast" else 1

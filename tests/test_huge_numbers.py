@@ -16,10 +16,16 @@ import fshv
 from fshv import Scenario, Simulator
 
 HUGE = 10**400  # past f64 (1.8e308) and past u64/i128
-SHORT = re.escape("1" + "0" * 59 + "...")  # the value as the messages cut it: 60 characters
+SHORT = re.escape(repr(HUGE)[:60] + "...")  # the value as the messages cut it: 60 characters
 
-PARAMETER_SETS = [fshv.Vessel, fshv.Servo, fshv.Gains, fshv.FlapLimits, fshv.Estimator]
-PARAMETER_SETS.append(fshv.WaveGeometry)
+PARAMETER_SETS = [
+    fshv.Vessel,
+    fshv.Servo,
+    fshv.Gains,
+    fshv.FlapLimits,
+    fshv.Estimator,
+    fshv.WaveGeometry,
+]
 
 
 def fields_of(cls):
@@ -126,6 +132,13 @@ def test_batches_name_the_huge_argument_and_the_wrong_executor_or_store():
         fshv.monte_carlo(**batch, executor=4)
     with pytest.raises(TypeError, match=r"store must be a path \(str or os.PathLike\), got int"):
         fshv.monte_carlo(**batch, store=4)
+    # a suite too, before its store is opened or an item runs
+    suite = fshv.manoeuvres.Suite([fshv.manoeuvres.Manoeuvre("hold", 0.5)])
+    suite_batch = dict(n_runs=2, course_deg=suite, progress=False)
+    with pytest.raises(TypeError, match=r"store must be a path"):
+        fshv.monte_carlo(**suite_batch, store=4)
+    with pytest.raises(TypeError, match="executor must be a concurrent.futures.Executor"):
+        fshv.monte_carlo(**suite_batch, executor=4)
 
 
 def test_operability_names_the_huge_entry():

@@ -193,6 +193,14 @@ def monte_carlo(
         decimate=decimate,
         servo_disturbance=servo_disturbance,
     )
+    # before a suite's branch too: it opens the store and submits its items' chunks
+    if executor is not None and not callable(getattr(executor, "submit", None)):
+        raise TypeError(
+            f"executor must be a concurrent.futures.Executor (or have its submit), "
+            f"got {type(executor).__name__}"
+        )
+    if store is not None and not isinstance(store, (str, os.PathLike)):
+        raise TypeError(f"store must be a path (str or os.PathLike), got {type(store).__name__}")
     if isinstance(course_deg, Suite):
         for name, v in (("duration", duration), ("course_steps", course_steps)):
             if v is not None:
@@ -249,13 +257,6 @@ def monte_carlo(
             else max(4 * workers, math.ceil(n_runs / 50))
         )
     chunk_size = positive_int("chunk_size", chunk_size)
-    if executor is not None and not callable(getattr(executor, "submit", None)):
-        raise TypeError(
-            f"executor must be a concurrent.futures.Executor (or have its submit), "
-            f"got {type(executor).__name__}"
-        )
-    if store is not None and not isinstance(store, (str, os.PathLike)):
-        raise TypeError(f"store must be a path (str or os.PathLike), got {type(store).__name__}")
     parts: Dict[int, Dict[str, Any]] = {}
     todo = [(0, n_runs)]
     st = None

@@ -10,7 +10,7 @@ from dataclasses import dataclass
 from typing import Any, Dict, List, Optional, Tuple, Union
 
 from .. import _core
-from .._util.checks import draw_spec, is_real, plain_values, real
+from .._util.checks import draw_spec, is_real, real
 from ..model.distributions import SeaDistribution, SwellDistribution, Uncertainty
 from ..model.params import DEFAULTS, Estimator, FlapLimits, Gains, Servo, Vessel, WaveGeometry
 from ..model.sea import Sea
@@ -184,7 +184,7 @@ class Scenario:
                 "duration": 1.0,
                 "seed": 0,
                 "decimate": 0,
-                **plain_values(draw_spec(self.sea, self.uncertainty, self.servo_disturbance)),
+                **draw_spec(self.sea, self.uncertainty, self.servo_disturbance),
             }
         )
 

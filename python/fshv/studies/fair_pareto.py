@@ -27,6 +27,7 @@ same fresh draws, and the fronts compared by their hypervolumes, coverage and kn
 
 from __future__ import annotations
 
+import math
 import time
 from typing import Any, Dict, List, Mapping, Optional, Sequence, Tuple, Union
 
@@ -353,7 +354,12 @@ def _verdict(fronts, diff, cov, readout, converged, names) -> str:
     """The study's answer in words, from its numbers: which front covers more of the
     objective space (with the CI), how much of each the other dominates, and at each
     knee's activity what the other controller reaches in each objective."""
-    rel = f" ({100 * diff.relative_to_b:+.1f} % of the baseline's)"
+    # no percentage of a baseline hypervolume of 0 (relative_to_b is then NaN)
+    rel = (
+        ""
+        if math.isnan(diff.relative_to_b)
+        else f" ({100 * diff.relative_to_b:+.1f} % of the baseline's)"
+    )
     ci = f"95 % CI [{diff.ci_low:.3g}, {diff.ci_high:.3g}] over the fresh draws"
     if diff.ci_low > 0:
         hv = f"the rise_dob front covers more of the objective space: hypervolume difference {diff.estimate:.3g}{rel}, {ci}"
